@@ -1,0 +1,194 @@
+"""Joint-crossing maps (MODEL.md section 4) as small functions on the state arrays.
+
+When the crawler reaches joint J (particle J) it leaves string ``old`` for string ``new``.
+Every map acts on velocities only and leaves the crawler exactly at particle J; afterwards
+every velocity constraint of the new configuration holds.
+
+- ``elastic``: internal impulse +P on the crawler, -P on particle J (the tether responding
+  through its rigid strings) such that the crawler's velocity relative to particle J lies along
+  the new string and kinetic energy is unchanged. Momentum and angular momentum are conserved.
+- ``plastic``: the same impulse with the relative speed that keeps momentum and loses energy;
+  identical to the mass-weighted projection onto the new velocity constraints.
+- ``paper``: the paper's Eqs. 14-15 as printed, then a mass-weighted projection.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .chain import project_velocities
+
+ELASTIC = 0
+PLASTIC = 1
+PAPER = 2
+CROSSING_CODES = {"elastic": ELASTIC, "plastic": PLASTIC, "paper": PAPER}
+
+
+@njit(cache=True)
+def joint_geometry(pos, J, forward):
+    """Old and new string indices and the unit vector of the new string (toward larger s)."""
+    if forward:
+        old, new = J, J + 1
+    else:
+        old, new = J + 1, J
+    ex = pos[new, 0] - pos[new - 1, 0]
+    ey = pos[new, 1] - pos[new - 1, 1]
+    ln = math.sqrt(ex * ex + ey * ey)
+    return old, new, ex / ln, ey / ln
+
+
+@njit(cache=True)
+def bend_angle(pos, old, new):
+    """Signed angle from string ``old`` to string ``new`` (about the orbit normal), rad."""
+    ax = pos[old, 0] - pos[old - 1, 0]
+    ay = pos[old, 1] - pos[old - 1, 1]
+    bx = pos[new, 0] - pos[new - 1, 0]
+    by = pos[new, 1] - pos[new - 1, 1]
+    return math.atan2(ax * by - ay * bx, ax * bx + ay * by)
+
+
+@njit(cache=True)
+def tether_mobility(pos, minv, J, ws, lam):
+    """2x2 mobility W of particle J in the tether alone: dv_J = W @ impulse, s/kg."""
+    W = np.zeros((2, 2))
+    v = np.zeros_like(pos)
+    for a in range(2):
+        v[:, :] = 0.0
+        v[J, a] = minv[J]
+        project_velocities(pos, v, minv, 0, ws, lam)
+        W[0, a] = v[J, 0]
+        W[1, a] = v[J, 1]
+    return W
+
+
+@njit(cache=True)
+def impulse_crossing(pos, vel, minv, J, forward, mode, ws, lam):
+    """Apply the elastic or plastic crossing impulse at joint J in place.
+
+    Returns (new string index, sdot after, status); status 0 is success, 1 means the plastic
+    map left the crawler with no speed along its direction of travel (it would stop at J).
+    """
+    N = pos.shape[0] - 1
+    old, new, ex, ey = joint_geometry(pos, J, forward)
+    W = tether_mobility(pos, minv, J, ws, lam)
+    mci = minv[N]
+    k00 = W[0, 0] + mci
+    k01 = W[0, 1]
+    k10 = W[1, 0]
+    k11 = W[1, 1] + mci
+    det = k00 * k11 - k01 * k10
+    # K^-1 (K is symmetric positive definite)
+    i00 = k11 / det
+    i01 = -k01 / det
+    i10 = -k10 / det
+    i11 = k00 / det
+    ux = vel[N, 0] - vel[J, 0]
+    uy = vel[N, 1] - vel[J, 1]
+    kux = i00 * ux + i01 * uy
+    kuy = i10 * ux + i11 * uy
+    kex = i00 * ex + i01 * ey
+    key = i10 * ex + i11 * ey
+    uKu = ux * kux + uy * kuy
+    eKe = ex * kex + ey * key
+    eKu = ex * kux + ey * kuy
+    sgn = 1.0 if forward else -1.0
+    if mode == ELASTIC:
+        sdot = sgn * math.sqrt(uKu / eKe)
+    else:
+        sdot = eKu / eKe
+    status = 0
+    if sgn * sdot <= 0.0:
+        status = 1
+    rx = sdot * ex - ux
+    ry = sdot * ey - uy
+    px = i00 * rx + i01 * ry
+    py = i10 * rx + i11 * ry
+    vel[N, 0] += mci * px
+    vel[N, 1] += mci * py
+    vel[J, 0] -= minv[J] * px
+    vel[J, 1] -= minv[J] * py
+    # Spread -P through the rigid strings: the tether's velocities satisfied J v = 0 before.
+    project_velocities(pos, vel, minv, 0, ws, lam)
+    pos[N, 0] = pos[J, 0]
+    pos[N, 1] = pos[J, 1]
+    project_velocities(pos, vel, minv, new, ws, lam)
+    return new, sdot, status
+
+
+@njit(cache=True)
+def paper_crossing(pos, vel, minv, J, forward, ws, lam):
+    """The paper's Eqs. 14-15 as printed, then a mass-weighted projection (in place).
+
+    theta_i is the angle of string i measured counter-clockwise about the orbit normal; the
+    rates of the old and new strings change by Eqs. 14-15 with the signed sliding speed and
+    bend angle theta_new - theta_old; every other string rate, the crawler's velocity relative
+    to particle J and the total linear momentum are held; then the velocities are projected
+    onto the new constraints. Returns (new string index, sdot after, status 0).
+    """
+    N = pos.shape[0] - 1
+    old, new, ex, ey = joint_geometry(pos, J, forward)
+    m = 1.0 / minv
+    mc, mJ, m0, mN1 = m[N], m[J], m[0], m[N - 1]
+    far = J + 1 if forward else J - 1
+    ox = pos[old, 0] - pos[old - 1, 0]
+    oy = pos[old, 1] - pos[old - 1, 1]
+    lo = math.sqrt(ox * ox + oy * oy)
+    nx = pos[new, 0] - pos[new - 1, 0]
+    ny = pos[new, 1] - pos[new - 1, 1]
+    ln = math.sqrt(nx * nx + ny * ny)
+    ux = vel[N, 0] - vel[J, 0]
+    uy = vel[N, 1] - vel[J, 1]
+    sdot = (ux * ox + uy * oy) / lo
+    tb = math.tan(0.5 * bend_angle(pos, old, new))
+    num = mc * ((m0 + mN1) * (mc + mJ) + 2.0 * m0 * mN1)
+    dth_old = -num / (lo * m0 * (mc + mJ) * (mN1 + mc + mJ)) * sdot * tb
+    dth_new = -num / (ln * m[far] * (mc + mJ) * (m0 + mc + mJ)) * sdot * tb
+    p0x = 0.0
+    p0y = 0.0
+    for i in range(N + 1):
+        p0x += m[i] * vel[i, 0]
+        p0y += m[i] * vel[i, 1]
+    rates = np.empty((N, 2))
+    for i in range(1, N):
+        rates[i, 0] = vel[i, 0] - vel[i - 1, 0]
+        rates[i, 1] = vel[i, 1] - vel[i - 1, 1]
+    # d/dt d = theta_dot * perp(d), perp(d) = (-d_y, d_x)
+    rates[old, 0] += -dth_old * oy
+    rates[old, 1] += dth_old * ox
+    rates[new, 0] += -dth_new * ny
+    rates[new, 1] += dth_new * nx
+    vel[0, 0] = 0.0
+    vel[0, 1] = 0.0
+    for i in range(1, N):
+        vel[i, 0] = vel[i - 1, 0] + rates[i, 0]
+        vel[i, 1] = vel[i - 1, 1] + rates[i, 1]
+    vel[N, 0] = vel[J, 0] + ux
+    vel[N, 1] = vel[J, 1] + uy
+    px = 0.0
+    py = 0.0
+    mt = 0.0
+    for i in range(N + 1):
+        px += m[i] * vel[i, 0]
+        py += m[i] * vel[i, 1]
+        mt += m[i]
+    cx = (p0x - px) / mt
+    cy = (p0y - py) / mt
+    for i in range(N + 1):
+        vel[i, 0] += cx
+        vel[i, 1] += cy
+    pos[N, 0] = pos[J, 0]
+    pos[N, 1] = pos[J, 1]
+    project_velocities(pos, vel, minv, new, ws, lam)
+    ux = vel[N, 0] - vel[J, 0]
+    uy = vel[N, 1] - vel[J, 1]
+    return new, ux * ex + uy * ey, 0
+
+
+@njit(cache=True)
+def cross_joint(pos, vel, minv, J, forward, mode, ws, lam):
+    """Dispatch to the crossing map ``mode`` (ELASTIC, PLASTIC or PAPER)."""
+    if mode == PAPER:
+        return paper_crossing(pos, vel, minv, J, forward, ws, lam)
+    return impulse_crossing(pos, vel, minv, J, forward, mode, ws, lam)

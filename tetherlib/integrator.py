@@ -1,0 +1,295 @@
+"""Compiled event-driven integrator: Dormand-Prince 8(5,3) with dense output and projection.
+
+The method, its coefficients, error norm and step-size control are those of scipy's
+``DOP853`` (Hairer, Norsett & Wanner; coefficients taken from scipy so they are not retyped);
+the loop runs in numba so that per-step overhead is microseconds. A segment integrates with
+the crawler on one string until t_stop or until the crawler reaches an end of the string
+(sigma = Lc moving forward, sigma = 0 moving back), which is located on the dense output to
+round-off. After every accepted step the constraints are restored by projection when their
+residual exceeds ``proj_tol``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from .chain import (constrained_accel, crawler_sigma, project_positions, project_velocities,
+                    residual)
+
+N_STAGES = _dop.N_STAGES
+A_FULL = np.ascontiguousarray(_dop.A, dtype=np.float64)
+B = np.ascontiguousarray(_dop.B, dtype=np.float64)
+C_FULL = np.ascontiguousarray(_dop.C, dtype=np.float64)
+E3 = np.ascontiguousarray(_dop.E3, dtype=np.float64)
+E5 = np.ascontiguousarray(_dop.E5, dtype=np.float64)
+D = np.ascontiguousarray(_dop.D, dtype=np.float64)
+COEFFS = (A_FULL, B, C_FULL, E3, E5, D)
+
+# status codes of integrate_segment
+REACHED_T_STOP = 0
+EVENT_FORWARD = 1  # sigma reached Lc: the crawler is at particle k
+EVENT_BACKWARD = 2  # sigma reached 0: the crawler is at particle k-1
+FAIL_STEP_TOO_SMALL = -1
+FAIL_NOT_FINITE = -2
+FAIL_MAX_STEPS = -3
+FAIL_PROJECTION = -4
+STATUS_TEXT = {
+    FAIL_STEP_TOO_SMALL: "the step size fell below the round-off limit",
+    FAIL_NOT_FINITE: "the state or its derivative became non-finite",
+    FAIL_MAX_STEPS: "the step budget (max_steps) was used up",
+    FAIL_PROJECTION: "the projection onto the constraints did not converge",
+}
+
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+
+
+@njit(cache=True)
+def rhs(Y, F, minv, k, n, mu, R0, grav, lam, ws):
+    """Time derivative of the state Y (shape (2M, 2)) into F."""
+    M = minv.shape[0]
+    F[:M] = Y[M:]
+    constrained_accel(Y[:M], Y[M:], minv, k, n, mu, R0, grav, F[M:], lam, ws)
+
+
+@njit(cache=True)
+def _err_norm(K, h, Y, Ynew, rtol, atol_pos, atol_vel, E3, E5):
+    M2 = Y.shape[0]
+    half = M2 // 2
+    s5 = 0.0
+    s3 = 0.0
+    for i in range(M2):
+        a = atol_pos if i < half else atol_vel
+        for c in range(2):
+            sc = a + rtol * max(abs(Y[i, c]), abs(Ynew[i, c]))
+            e5 = 0.0
+            e3 = 0.0
+            for s in range(N_STAGES + 1):
+                e5 += K[s, i, c] * E5[s]
+                e3 += K[s, i, c] * E3[s]
+            e5 /= sc
+            e3 /= sc
+            s5 += e5 * e5
+            s3 += e3 * e3
+    if s5 == 0.0 and s3 == 0.0:
+        return 0.0
+    return abs(h) * s5 / math.sqrt((s5 + 0.01 * s3) * (2 * M2))
+
+
+@njit(cache=True)
+def _stage(K, s, Y, h, A, out):
+    out[:, :] = Y
+    for j in range(s):
+        a = A[s, j]
+        if a != 0.0:
+            out += (h * a) * K[j]
+
+
+@njit(cache=True)
+def _dense_coeffs(K, Y, Ynew, h, A, D, Fd, tmp, minv, k, n, mu, R0, grav, lam, ws):
+    """Extra stages and the 7 interpolation coefficients of DOP853's dense output."""
+    for s in range(N_STAGES + 1, 16):
+        _stage(K, s, Y, h, A, tmp)
+        rhs(tmp, K[s], minv, k, n, mu, R0, grav, lam, ws)
+    dy = Ynew - Y
+    Fd[0] = dy
+    Fd[1] = h * K[0] - dy
+    Fd[2] = 2.0 * dy - h * (K[N_STAGES] + K[0])
+    for r in range(4):
+        Fd[3 + r] = 0.0
+        for s in range(16):
+            if D[r, s] != 0.0:
+                Fd[3 + r] += (h * D[r, s]) * K[s]
+
+
+@njit(cache=True)
+def _dense_eval(Fd, Y, x, out):
+    out[:, :] = 0.0
+    for i in range(6, -1, -1):
+        out += Fd[i]
+        if (6 - i) % 2 == 0:
+            out *= x
+        else:
+            out *= 1.0 - x
+    out += Y
+
+
+@njit(cache=True)
+def _dense_sigma(Fd, Y, x, k, rows):
+    # Evaluates only the three bodies that define sigma; rows is a (3, 2) scratch array.
+    N = Y.shape[0] // 2 - 1
+    idx = (k - 1, k, N)
+    for r in range(3):
+        i = idx[r]
+        for c in range(2):
+            v = 0.0
+            for q in range(6, -1, -1):
+                v += Fd[q, i, c]
+                if (6 - q) % 2 == 0:
+                    v *= x
+                else:
+                    v *= 1.0 - x
+            rows[r, c] = v + Y[i, c]
+    dx = rows[1, 0] - rows[0, 0]
+    dy = rows[1, 1] - rows[0, 1]
+    return ((rows[2, 0] - rows[0, 0]) * dx + (rows[2, 1] - rows[0, 1]) * dy) / math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def _locate(Fd, Y, k, target, g0, g1, rows):
+    """Root of sigma(x) - target on x in [0, 1] by the Illinois method; g0, g1 the end values."""
+    a, b = 0.0, 1.0
+    ga, gb = g0, g1
+    side = 0
+    for _ in range(200):
+        x = (a * gb - b * ga) / (gb - ga)
+        if not (a < x < b):
+            x = 0.5 * (a + b)
+        gx = _dense_sigma(Fd, Y, x, k, rows) - target
+        if gx == 0.0:
+            return x
+        if (gx > 0.0) == (gb > 0.0):
+            b, gb = x, gx
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        else:
+            a, ga = x, gx
+            if side == 1:
+                gb *= 0.5
+            side = 1
+        if b - a < 1e-15:
+            break
+    # the bracket end on the far side of the root: the crawler has reached the joint
+    return b
+
+
+@njit(cache=True)
+def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, atol_pos,
+                      atol_vel, max_step, proj_tol, max_steps, t_out, out_Y, i_out, coeffs,
+                      lam, ws):
+    """Integrate from (t0, Y0) with the crawler on string k until t_stop or a joint.
+
+    Fills out_Y[i] for every requested output time t_out[i] passed (from index i_out on).
+    Returns (status, t, Y, h_next, i_out, n_steps, n_rhs, n_proj, max_residual) where
+    max_residual is the largest constraint violation seen before any projection, m.
+    """
+    A, Bc, C, E3, E5, D = coeffs
+    M2 = Y0.shape[0]
+    M = M2 // 2
+    K = np.zeros((16, M2, 2))
+    Fd = np.zeros((7, M2, 2))
+    Y = Y0.copy()
+    Ynew = np.zeros_like(Y)
+    tmp = np.zeros_like(Y)
+    rows = np.zeros((3, 2))
+    t = t0
+    n_steps = 0
+    n_rhs = 1
+    n_proj = 0
+    max_res = residual(Y[:M], k, Lc)
+    rhs(Y, K[0], minv, k, n, mu, R0, grav, lam, ws)
+    h = h0
+    if h <= 0.0:
+        h = min(max_step, 1.0)
+    if k > 0:
+        sig = crawler_sigma(Y[:M], k)
+    else:
+        sig = 0.5 * Lc
+    while True:
+        if t >= t_stop:
+            return REACHED_T_STOP, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+        if n_steps >= max_steps:
+            return FAIL_MAX_STEPS, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+        h = min(h, max_step)
+        min_step = 10.0 * (np.nextafter(t, np.inf) - t)
+        rejected = False
+        while True:
+            if h < min_step:
+                return FAIL_STEP_TOO_SMALL, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+            t_new = t + h
+            if t_new > t_stop:
+                t_new = t_stop
+            hh = t_new - t
+            for s in range(1, N_STAGES):
+                _stage(K, s, Y, hh, A, tmp)
+                rhs(tmp, K[s], minv, k, n, mu, R0, grav, lam, ws)
+            Ynew[:, :] = Y
+            for s in range(N_STAGES):
+                Ynew += (hh * Bc[s]) * K[s]
+            rhs(Ynew, K[N_STAGES], minv, k, n, mu, R0, grav, lam, ws)
+            n_rhs += N_STAGES
+            if not np.all(np.isfinite(K[N_STAGES])) or not np.all(np.isfinite(Ynew)):
+                err = np.inf
+            else:
+                err = _err_norm(K, hh, Y, Ynew, rtol, atol_pos, atol_vel, E3, E5)
+            if err < 1.0:
+                if err == 0.0:
+                    fac = MAX_FACTOR
+                else:
+                    fac = min(MAX_FACTOR, SAFETY * err ** (-1.0 / 8.0))
+                if rejected:
+                    fac = min(1.0, fac)
+                h = hh * fac
+                break
+            if not np.isfinite(err):
+                if hh < 1e-6:
+                    return FAIL_NOT_FINITE, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+                h = hh * MIN_FACTOR
+            else:
+                h = hh * max(MIN_FACTOR, SAFETY * err ** (-1.0 / 8.0))
+            rejected = True
+        n_steps += 1
+        # -- events: the crawler reaches an end of its string ---------------------------
+        status = REACHED_T_STOP
+        x_ev = 1.0
+        if k > 0:
+            sig_new = crawler_sigma(Ynew[:M], k)
+            if sig < Lc and sig_new >= Lc:
+                status = EVENT_FORWARD
+            elif sig > 0.0 and sig_new <= 0.0:
+                status = EVENT_BACKWARD
+        dense = status != REACHED_T_STOP or (i_out < t_out.shape[0] and t_out[i_out] <= t_new)
+        if dense:
+            _dense_coeffs(K, Y, Ynew, hh, A, D, Fd, tmp, minv, k, n, mu, R0, grav, lam, ws)
+            n_rhs += 3
+            if status == EVENT_FORWARD:
+                x_ev = _locate(Fd, Y, k, Lc, sig - Lc, sig_new - Lc, rows)
+            elif status == EVENT_BACKWARD:
+                x_ev = _locate(Fd, Y, k, 0.0, sig, sig_new, rows)
+            t_ev = t + x_ev * hh
+            while i_out < t_out.shape[0] and t_out[i_out] <= t_new and (
+                    status == REACHED_T_STOP or t_out[i_out] < t_ev):
+                _dense_eval(Fd, Y, (t_out[i_out] - t) / hh, out_Y[i_out])
+                i_out += 1
+            if status != REACHED_T_STOP:
+                _dense_eval(Fd, Y, x_ev, Ynew)
+                res = residual(Ynew[:M], k, Lc)
+                if res > max_res:
+                    max_res = res
+                if res > proj_tol:
+                    project_positions(Ynew[:M], minv, k, Lc, ws, lam, proj_tol, 5)
+                    project_velocities(Ynew[:M], Ynew[M:], minv, k, ws, lam)
+                    n_proj += 1
+                return status, t_ev, Ynew, h, i_out, n_steps, n_rhs, n_proj, max_res
+        t = t_new
+        res = residual(Ynew[:M], k, Lc)
+        if res > max_res:
+            max_res = res
+        Y[:, :] = Ynew
+        if res > proj_tol:
+            r_after = project_positions(Y[:M], minv, k, Lc, ws, lam, 0.1 * proj_tol, 5)
+            if r_after > proj_tol:
+                return FAIL_PROJECTION, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+            project_velocities(Y[:M], Y[M:], minv, k, ws, lam)
+            rhs(Y, K[0], minv, k, n, mu, R0, grav, lam, ws)
+            n_rhs += 1
+            n_proj += 1
+        else:
+            K[0] = K[N_STAGES]
+        if k > 0:
+            sig = crawler_sigma(Y[:M], k)

@@ -1,0 +1,171 @@
+"""System parameters: one frozen object per tether system, Table 1 of the paper as the default.
+
+Reference: H. A. Fujii, T. Watanabe, T. Kusagaya, D. Sato, M. Ohta, "Dynamics of a Flexible
+Space Tether Equipped with a Crawler Mass", Engineering Note, Table 1 (MAST: multi-application
+survivable tether experiment). Choices the paper leaves open follow ``shared/MODEL.md``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+MU_EARTH = 3.986004418e14  #: Earth's gravitational parameter, m^3/s^2
+R_EARTH = 6378137.0  #: Earth's equatorial radius, m
+
+LUMPING_OPTIONS = ("paper", "conserve")
+GRAVITY_OPTIONS = ("exact", "linear")
+CROSSING_OPTIONS = ("elastic", "plastic", "paper")
+
+
+def _check_finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r} is not a number; a finite real number is required") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name}={value!r} is not finite; a finite real number is required")
+    return v
+
+
+def _check_positive(name: str, value) -> float:
+    v = _check_finite(name, value)
+    if v <= 0.0:
+        raise ValueError(f"{name}={value!r} must be > 0")
+    return v
+
+
+def _check_option(name: str, value, allowed) -> str:
+    if value not in allowed:
+        raise ValueError(f"{name}={value!r} is not allowed; choose one of {', '.join(map(repr, allowed))}")
+    return value
+
+
+@dataclass(frozen=True)
+class TetherParams:
+    """A flexible tether of N particles joined by massless rigid strings, with a crawler.
+
+    All quantities are SI. Construct with keywords; every field is validated and a bad value
+    raises ``ValueError`` naming the field, the value and what is allowed.
+
+    Parameters
+    ----------
+    altitude : float
+        Altitude of the reference circular orbit above the equatorial radius, m (> 0).
+    length : float
+        Tether length L from the mother (top) to the subsatellite (bottom), m (> 0).
+    line_density : float
+        Tether line density rho, kg/m (>= 0).
+    m_mother : float
+        Mother satellite m_0, the top end body (farther from the Earth), kg (> 0).
+    m_sub : float
+        Subsatellite m_{N-1}, the bottom end body, kg (> 0).
+    m_crawler : float
+        Crawler mass m_c, kg (> 0).
+    n_particles : int
+        Number of particles N, end bodies included (>= 2). String length is L/(N-1).
+    lumping : {"paper", "conserve"}
+        Tether mass lumping. ``paper``: interior particles get rho*Lc, end bodies exactly
+        m_0, m_{N-1} (Table 1 literally). ``conserve``: end bodies get rho*Lc/2 more, so the
+        total mass is m_0 + m_{N-1} + rho*L for every N.
+    gravity : {"exact", "linear"}
+        ``exact``: point-Earth inverse-square gravity on every particle. ``linear``: the
+        linearised gravity-gradient (Hill / Clohessy-Wiltshire) field about the reference orbit.
+    crossing : {"elastic", "plastic", "paper"}
+        Joint-crossing map (MODEL.md section 4). ``elastic`` conserves energy and momentum.
+    mu : float
+        Gravitational parameter of the central body, m^3/s^2 (> 0).
+    r_earth : float
+        Equatorial radius of the central body, m (> 0).
+    """
+
+    altitude: float = 400e3
+    length: float = 1000.0
+    line_density: float = 0.0004
+    m_mother: float = 0.6
+    m_sub: float = 1.0
+    m_crawler: float = 1.0
+    n_particles: int = 101
+    lumping: str = "paper"
+    gravity: str = "exact"
+    crossing: str = "elastic"
+    mu: float = MU_EARTH
+    r_earth: float = R_EARTH
+    _masses: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("altitude", "length", "m_mother", "m_sub", "m_crawler", "mu", "r_earth"):
+            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
+        rho = _check_finite("line_density", self.line_density)
+        if rho < 0.0:
+            raise ValueError(f"line_density={self.line_density!r} must be >= 0")
+        object.__setattr__(self, "line_density", rho)
+        n = self.n_particles
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+            raise ValueError(f"n_particles={n!r} must be an integer >= 2 (end bodies included)")
+        object.__setattr__(self, "n_particles", int(n))
+        _check_option("lumping", self.lumping, LUMPING_OPTIONS)
+        _check_option("gravity", self.gravity, GRAVITY_OPTIONS)
+        _check_option("crossing", self.crossing, CROSSING_OPTIONS)
+        m = np.full(self.n_particles, rho * self.string_length)
+        m[0], m[-1] = self.m_mother, self.m_sub
+        if self.lumping == "conserve":
+            m[0] += 0.5 * rho * self.string_length
+            m[-1] += 0.5 * rho * self.string_length
+        if np.any(m <= 0.0):
+            # rho = 0 with interior particles leaves massless particles: the chain is singular.
+            raise ValueError(
+                f"line_density={rho!r} gives massless interior particles for n_particles={n}; "
+                "use line_density > 0 or n_particles=2")
+        m.setflags(write=False)
+        object.__setattr__(self, "_masses", m)
+
+    # -- derived quantities ------------------------------------------------------------
+    @property
+    def string_length(self) -> float:
+        """String length Lc = L/(N-1), m."""
+        return self.length / (self.n_particles - 1)
+
+    @property
+    def orbit_radius(self) -> float:
+        """Reference circular orbit radius R0 = r_earth + altitude, m."""
+        return self.r_earth + self.altitude
+
+    @property
+    def mean_motion(self) -> float:
+        """Orbital rate n = sqrt(mu / R0^3), rad/s."""
+        return math.sqrt(self.mu / self.orbit_radius**3)
+
+    @property
+    def tether_masses(self) -> np.ndarray:
+        """Particle masses m_0 .. m_{N-1} (read-only), kg."""
+        return self._masses
+
+    @property
+    def total_mass(self) -> float:
+        """Total mass of tether particles and crawler, kg."""
+        return float(self._masses.sum() + self.m_crawler)
+
+    @property
+    def neutral_point(self) -> float:
+        """Arc length from the mother of the tether particles' centre of mass, m.
+
+        A crawler placed there on a straight vertical tether stays put (MODEL.md section 7).
+        """
+        s = np.arange(self.n_particles) * self.string_length
+        return float(np.dot(self._masses, s) / self._masses.sum())
+
+    def with_(self, **changes) -> "TetherParams":
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        """Plain dict of the constructor fields (for JSON and ``.npz`` metadata)."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+
+
+#: Table 1 of the paper (MAST), 101 particles: the default parameter set of every figure.
+MAST = TetherParams()
+#: The paper's simplified six-mass model (Fig. 6): Table 1 with N = 6.
+MAST_6 = TetherParams(n_particles=6)

@@ -1,0 +1,208 @@
+"""The result of a simulation: arrays on the output grid, the crossing log, how the run ended."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import invariants as inv
+from .params import TetherParams
+
+CROSSING_DTYPE = np.dtype([
+    ("t", "f8"),  # s
+    ("joint", "i8"),  # particle index J the crawler passed
+    ("direction", "i8"),  # +1 toward the subsatellite, -1 toward the mother
+    ("bend_angle", "f8"),  # rad, from the old string to the new one
+    ("sdot_before", "f8"),  # m/s, crawler speed along the tether relative to particle J
+    ("sdot_after", "f8"),  # m/s
+    ("d_kinetic_energy", "f8"),  # J
+    ("d_momentum", "f8"),  # kg m/s, norm of the change of linear momentum
+    ("d_angular_momentum", "f8"),  # kg m^2/s
+])
+
+END_BODIES = ("mother", "subsatellite")
+
+
+@dataclass
+class SimulationResult:
+    """Everything one run computed. Arrays are indexed by output sample first.
+
+    Attributes
+    ----------
+    params : TetherParams
+    S0 : float or None
+        Initial arc length of the crawler from the mother, m (None: no crawler).
+    t : ndarray (n,)
+        Output times, s: the uniform grid, every crossing time (state just after the
+        crossing) and the final time.
+    Y : ndarray (n, 2M, 2)
+        States in the Hill frame of the reference orbit (X radial out, Y along-track), m, m/s.
+    k : ndarray (n,)
+        String carrying the crawler (1..N-1; 0 without a crawler).
+    sigma, s : ndarray (n,)
+        Crawler arc length along string k from particle k-1, and from the mother, m.
+    tension : ndarray (n, N-1)
+        String tensions, N (negative: the string pushes; a real tether would go slack).
+    energy, angular_momentum : ndarray (n,)
+        Total energy (J) and angular momentum about the Earth's centre (kg m^2/s), each
+        relative to the reference orbit's constant (see ``tetherlib.invariants``).
+    jacobi : ndarray (n,)
+        Jacobi integral of the Hill frame (the invariant for ``gravity="linear"``), J.
+    residual : ndarray (n,)
+        Constraint residual of the stored states, m.
+    is_event : ndarray (n,) bool
+        True for samples taken at a crossing or at the arrival.
+    crossings : structured ndarray
+        One row per joint crossing, fields of ``CROSSING_DTYPE``.
+    end : str
+        ``mother`` or ``subsatellite`` (the crawler reached that end body) or ``t_end``.
+    t_final : float
+        Time the run ended, s.
+    max_residual : float
+        Largest constraint residual met during integration, before any projection, m.
+    stats : dict
+        Steps, right-hand-side evaluations, projections and wall time (s).
+    """
+
+    params: TetherParams
+    S0: float | None
+    t: np.ndarray
+    Y: np.ndarray
+    k: np.ndarray
+    sigma: np.ndarray
+    s: np.ndarray
+    tension: np.ndarray
+    energy: np.ndarray
+    angular_momentum: np.ndarray
+    jacobi: np.ndarray
+    residual: np.ndarray
+    is_event: np.ndarray
+    crossings: np.ndarray
+    end: str
+    t_final: float
+    max_residual: float
+    stats: dict = field(default_factory=dict)
+
+    # -- derived -----------------------------------------------------------------------
+    @property
+    def masses(self) -> np.ndarray:
+        """Masses of the M = N+1 bodies, crawler last (0 without a crawler), kg."""
+        m = np.append(self.params.tether_masses, 0.0 if self.S0 is None else self.params.m_crawler)
+        return m
+
+    @property
+    def arrival_time(self) -> float | None:
+        """Time the crawler reached an end body, s (None if it did not)."""
+        return self.t_final if self.end in END_BODIES else None
+
+    @property
+    def neutral_point(self) -> float:
+        """Arc length of the tether particles' centre of mass from the mother, m."""
+        return self.params.neutral_point
+
+    @property
+    def n_crossings(self) -> int:
+        return int(self.crossings.shape[0])
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Hill-frame positions (n, M, 2), m (X radial out, Y along-track)."""
+        return self.Y[:, : self.Y.shape[1] // 2]
+
+    @property
+    def orbiting(self) -> np.ndarray:
+        """Positions in the paper's orbiting frame (n, M, 2): [..., 0] = x flight, [..., 1] = z nadir, m."""
+        return inv.to_orbiting_frame(self.Y, self.masses, self.params.orbit_radius)
+
+    def inertial(self) -> tuple[np.ndarray, np.ndarray]:
+        """Earth-centred inertial positions and velocities (n, M, 2), m and m/s."""
+        p = self.params
+        return inv.to_inertial(self.Y, self.t, self.masses, p.mean_motion, p.orbit_radius)
+
+    @property
+    def energy_scale(self) -> float:
+        """M n^2 L^2, J: the scale of energy drifts."""
+        p = self.params
+        return float(self.masses.sum() * p.mean_motion**2 * p.length**2)
+
+    @property
+    def angular_momentum_scale(self) -> float:
+        """M n L^2, kg m^2/s: the scale of angular momentum drifts."""
+        p = self.params
+        return float(self.masses.sum() * p.mean_motion * p.length**2)
+
+    @property
+    def energy_drift(self) -> float:
+        """max |E - E0| / (M n^2 L^2); with gravity='linear' the Jacobi integral's drift."""
+        q = self.jacobi if self.params.gravity == "linear" else self.energy
+        return float(np.max(np.abs(q - q[0])) / self.energy_scale)
+
+    @property
+    def angular_momentum_drift(self) -> float:
+        """max |H - H0| / (M n L^2) (not an invariant with gravity='linear')."""
+        return float(np.max(np.abs(self.angular_momentum - self.angular_momentum[0]))
+                     / self.angular_momentum_scale)
+
+    @property
+    def min_tension(self) -> float:
+        """Smallest string tension over the run, N (negative: some string pushed)."""
+        return float(self.tension.min()) if self.tension.size else float("nan")
+
+    def body(self, name: str, frame: str = "orbiting") -> np.ndarray:
+        """Track (n, 2) of ``mother``, ``subsatellite`` or ``crawler`` in ``orbiting`` or ``hill`` frame, m."""
+        idx = {"mother": 0, "subsatellite": self.params.n_particles - 1, "crawler": self.params.n_particles}
+        if name not in idx:
+            raise ValueError(f"name={name!r}: choose one of {', '.join(map(repr, idx))}")
+        if frame == "orbiting":
+            return self.orbiting[:, idx[name]]
+        if frame == "hill":
+            return self.positions[:, idx[name]]
+        raise ValueError(f"frame={frame!r}: choose 'orbiting' or 'hill'")
+
+    def summary(self) -> str:
+        """A few lines for a person: how the run ended, crossings, invariants, slack."""
+        arr = "did not reach an end body" if self.arrival_time is None else (
+            f"reached the {self.end} at t = {self.t_final:.1f} s")
+        lines = [
+            f"N = {self.params.n_particles}, S0 = {self.S0} m, crossing = {self.params.crossing}, "
+            f"gravity = {self.params.gravity}, lumping = {self.params.lumping}",
+            f"crawler {arr}; {self.n_crossings} joint crossings; run ended at {self.t_final:.1f} s",
+            f"neutral point {self.neutral_point:.3f} m from the mother",
+            f"energy drift {self.energy_drift:.2e} of M n^2 L^2; angular momentum drift "
+            f"{self.angular_momentum_drift:.2e} of M n L^2; max constraint residual {self.max_residual:.1e} m",
+        ]
+        if self.min_tension < 0.0:
+            lines.append(f"some string pushed (min tension {self.min_tension:.3e} N): a real tether would go slack")
+        return "\n".join(lines)
+
+    # -- persistence ---------------------------------------------------------------------
+    _ARRAYS = ("t", "Y", "k", "sigma", "s", "tension", "energy", "angular_momentum", "jacobi",
+               "residual", "is_event", "crossings")
+
+    def save(self, path) -> Path:
+        """Write every array and the metadata to a ``.npz`` file (lossless); returns the path."""
+        path = Path(path)
+        meta = {"params": self.params.as_dict(), "S0": self.S0, "end": self.end,
+                "t_final": self.t_final, "max_residual": self.max_residual, "stats": self.stats}
+        np.savez(path, meta=np.array(json.dumps(meta)), **{a: getattr(self, a) for a in self._ARRAYS})
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+    @classmethod
+    def load(cls, path) -> "SimulationResult":
+        """Read a result written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arrays = {a: z[a] for a in cls._ARRAYS}
+        return cls(params=TetherParams(**meta["params"]), S0=meta["S0"], end=meta["end"],
+                   t_final=meta["t_final"], max_residual=meta["max_residual"], stats=meta["stats"],
+                   **arrays)
+
+
+class SimulationError(RuntimeError):
+    """A run that failed numerically. ``.result`` holds everything computed up to the failure."""
+
+    def __init__(self, message: str, result: SimulationResult | None):
+        super().__init__(message)
+        self.result = result
