@@ -1,0 +1,125 @@
+"""Dense reference formulation: the paper's Eqs. 9-13 assembled and solved as written.
+
+This is the test oracle and the benchmark baseline, deliberately plain and independent of the
+O(N) kernels in ``tetherlib.chain``:
+
+- the constraints Phi(q) are written once as functions of the positions; the Jacobian Phi_q and
+  gamma = -(Phi_q qdot)_q qdot are obtained from Phi itself by central differences, which are
+  exact (to round-off) because every constraint is a quadratic polynomial of the positions;
+- the applied forces use extended precision for the gravity difference instead of the
+  cancellation-free rewrite of the production path;
+- the full (2M + N) x (2M + N) KKT system of Eq. 11 is solved by LU (O(N^3)), or, with
+  ``method="eq12"``, the corrected Eq. 12 (the printed one lacks the M^-1 Q term):
+  q'' = M^-1 Q - M^-1 Phi_q^T (Phi_q M^-1 Phi_q^T)^-1 (Phi_q M^-1 Q - gamma).
+
+Sign convention as in the production path: M q'' = Q + Phi_q^T lambda (the paper's Eq. 13 uses
+the opposite sign of lambda).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def constraints(q: np.ndarray, N: int, k: int, Lc: float) -> np.ndarray:
+    """Phi(q): N-1 string constraints (|d|^2 - Lc^2)/2, then d_k x (c - p_{k-1}) if k > 0."""
+    p = q.reshape(N + 1, 2)
+    d = p[1:N] - p[0:N - 1]
+    phi = 0.5 * (np.sum(d * d, axis=1) - Lc * Lc)
+    if k == 0:
+        return phi
+    dk = p[k] - p[k - 1]
+    w = p[N] - p[k - 1]
+    return np.append(phi, dk[0] * w[1] - dk[1] * w[0])
+
+
+def constraint_jacobian(q: np.ndarray, N: int, k: int, Lc: float) -> np.ndarray:
+    """Phi_q by central differences (exact for quadratic constraints), shape (n_c, 2M)."""
+    h = Lc  # any step is exact for a quadratic; one of the size of q keeps round-off small
+    cols = []
+    for i in range(q.size):
+        e = np.zeros_like(q)
+        e[i] = h
+        cols.append((constraints(q + e, N, k, Lc) - constraints(q - e, N, k, Lc)) / (2.0 * h))
+    return np.array(cols).T
+
+
+def gamma(q: np.ndarray, qdot: np.ndarray, N: int, k: int, Lc: float) -> np.ndarray:
+    """gamma = -qdot^T Phi_qq qdot, by the exact second difference of the quadratic Phi."""
+    vmax = np.max(np.abs(qdot))
+    if vmax == 0.0:
+        return np.zeros(N - 1 + (k > 0))
+    eps = Lc / vmax
+    second = (constraints(q + eps * qdot, N, k, Lc) - 2.0 * constraints(q, N, k, Lc)
+              + constraints(q - eps * qdot, N, k, Lc)) / (eps * eps)
+    return -second
+
+
+def applied_forces(pos: np.ndarray, vel: np.ndarray, m: np.ndarray, n: float, mu: float, R0: float,
+                   grav: int) -> np.ndarray:
+    """Q: gravity difference, centrifugal and Coriolis forces in the Hill frame, N, shape (M, 2)."""
+    if grav == 0:
+        X = pos[:, 0].astype(np.longdouble)
+        Y = pos[:, 1].astype(np.longdouble)
+        R = np.longdouble(R0)
+        r3 = np.hypot(R + X, Y) ** 3
+        gx = -np.longdouble(mu) * ((R + X) / r3 - 1.0 / (R * R))
+        gy = -np.longdouble(mu) * Y / r3
+        a = np.stack([gx + n * n * X, gy + n * n * Y], axis=1).astype(float)
+    else:
+        a = np.stack([3.0 * n * n * pos[:, 0], np.zeros(pos.shape[0])], axis=1)
+    a[:, 0] += 2.0 * n * vel[:, 1]
+    a[:, 1] -= 2.0 * n * vel[:, 0]
+    return m[:, None] * a
+
+
+def accelerations(pos: np.ndarray, vel: np.ndarray, minv: np.ndarray, k: int, n: float, mu: float,
+                  R0: float, grav: int, method: str = "kkt") -> tuple[np.ndarray, np.ndarray]:
+    """Accelerations (M, 2) and multipliers (N,) from the dense system.
+
+    Same arguments and layout as ``tetherlib.chain.constrained_accel`` (k = 0: no crawler;
+    the crawler's slot then gets zero acceleration and a zero multiplier).
+    """
+    M = pos.shape[0]
+    N = M - 1
+    d1 = pos[1] - pos[0]
+    Lc = float(np.hypot(d1[0], d1[1]))
+    m = 1.0 / minv
+    Q = applied_forces(pos, vel, m, n, mu, R0, grav)
+    if k == 0:
+        Q[N] = 0.0
+    q, qd = pos.ravel(), vel.ravel()
+    Pq = constraint_jacobian(q, N, k, Lc)
+    g = gamma(q, qd, N, k, Lc)
+    Mdiag = np.repeat(m, 2)
+    nq, nc = q.size, Pq.shape[0]
+    if method == "kkt":
+        kkt = np.zeros((nq + nc, nq + nc))
+        kkt[:nq, :nq] = np.diag(Mdiag)
+        kkt[:nq, nq:] = -Pq.T
+        kkt[nq:, :nq] = Pq
+        sol = np.linalg.solve(kkt, np.concatenate([Q.ravel(), g]))
+        a, lam = sol[:nq], sol[nq:]
+    elif method == "eq12":
+        Minv = np.diag(1.0 / Mdiag)
+        A = Pq @ Minv @ Pq.T
+        lam = np.linalg.solve(A, g - Pq @ Minv @ Q.ravel())
+        a = Minv @ Q.ravel() + Minv @ Pq.T @ lam
+    else:
+        raise ValueError(f"method={method!r}: choose 'kkt' or 'eq12'")
+    acc = a.reshape(M, 2)
+    if k == 0:
+        acc[N] = 0.0
+        lam = np.append(lam, 0.0)
+    return acc, lam
+
+
+def dense_rhs(minv: np.ndarray, k: int, n: float, mu: float, R0: float, grav: int):
+    """f(t, y) on the flattened state (positions then velocities) for scipy's solve_ivp."""
+    M = minv.shape[0]
+
+    def f(t, y):
+        Y = y.reshape(2 * M, 2)
+        acc, _ = accelerations(Y[:M], Y[M:], minv, k, n, mu, R0, grav)
+        return np.concatenate([Y[M:].ravel(), acc.ravel()])
+
+    return f
