@@ -1,0 +1,167 @@
+"""Checks on simulation runs: tolerance study, dense-formulation comparison, crossing maps,
+slack strings, drift directions, convergence tables. Every function takes results or params
+and returns plain numbers or structured arrays for the notebooks to print."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .params import TetherParams
+
+
+def tolerance_study(params: TetherParams, S0: float, rtols=(1e-6, 1e-8, 1e-10, 1e-12),
+                    t_end: float = 20000.0) -> np.ndarray:
+    """Arrival time, crossings, drifts and cost of one case for each integrator rtol.
+
+    ``atol`` is set to 100 m * rtol (positions are hundreds of metres). Returns a structured
+    array with fields rtol, end, arrival_time (s; NaN if none), n_crossings, energy_drift,
+    max_residual (m), steps, wall_time (s).
+    """
+    from .simulate import simulate
+
+    dt = [("rtol", "f8"), ("end", "U12"), ("arrival_time", "f8"), ("n_crossings", "i8"),
+          ("energy_drift", "f8"), ("max_residual", "f8"), ("steps", "i8"), ("wall_time", "f8")]
+    rows = []
+    for rtol in rtols:
+        r = simulate(params, S0, t_end=t_end, dt_out=50.0, rtol=rtol, atol=100.0 * rtol)
+        rows.append((rtol, r.end, math.nan if r.arrival_time is None else r.arrival_time,
+                     r.n_crossings, r.energy_drift, r.max_residual, r.stats["steps"],
+                     r.stats["wall_time"]))
+    return np.array(rows, dtype=dt)
+
+
+def dense_agreement(result, n_samples: int = 20) -> dict:
+    """Accelerations and multipliers of the O(N) path against the dense KKT solve (Eq. 11).
+
+    Evaluated on ``n_samples`` stored states of ``result``; returns the largest differences
+    relative to the largest magnitude: {"acc": ..., "lam": ..., "samples": ...}.
+    """
+    from .chain import constrained_accel, workspace
+    from .dense import accelerations
+    from .initial import GRAVITY_CODES, system_arrays
+
+    p = result.params
+    _, minv = system_arrays(p, with_crawler=result.S0 is not None)
+    M = minv.size
+    ws, lam = workspace(p.n_particles)
+    acc = np.zeros((M, 2))
+    grav = GRAVITY_CODES[p.gravity]
+    da = dl = 0.0
+    for i in np.linspace(0, result.t.size - 1, n_samples).astype(int):
+        pos, vel, k = result.Y[i, :M].copy(), result.Y[i, M:].copy(), int(result.k[i])
+        constrained_accel(pos, vel, minv, k, p.mean_motion, p.mu, p.orbit_radius, grav, acc, lam, ws)
+        a2, l2 = accelerations(pos, vel, minv, k, p.mean_motion, p.mu, p.orbit_radius, grav)
+        nl = p.n_particles if k > 0 else p.n_particles - 1
+        da = max(da, float(np.max(np.abs(acc - a2)) / np.max(np.abs(a2))))
+        dl = max(dl, float(np.max(np.abs(lam[:nl] - l2[:nl])) / np.max(np.abs(l2[:nl]))))
+    return {"acc": da, "lam": dl, "samples": n_samples}
+
+
+def dense_trajectory(params: TetherParams, S0: float, t_end: float, rtol: float = 1e-11) -> dict:
+    """Integrate the dense formulation with scipy's DOP853 to t_end (before the first crossing)
+    and compare with ``simulate``: the largest position difference (m) and the wall times (s)."""
+    import time
+
+    from scipy.integrate import solve_ivp
+
+    from .dense import dense_rhs
+    from .initial import GRAVITY_CODES, starting_string, straight_state, system_arrays
+    from .simulate import simulate
+
+    r = simulate(params, S0, t_end=t_end, dt_out=t_end / 10.0, rtol=rtol, atol=1e-9)
+    if r.n_crossings:
+        raise ValueError(f"t_end={t_end!r} s: the crawler crosses a joint before it; choose a "
+                         f"t_end before {r.crossings['t'][0]:.0f} s")
+    _, minv = system_arrays(params)
+    Y0 = straight_state(params, S0)
+    k, _ = starting_string(params, S0, Y0)
+    M = minv.size
+    f = dense_rhs(minv, k, params.mean_motion, params.mu, params.orbit_radius,
+                  GRAVITY_CODES[params.gravity])
+    w0 = time.perf_counter()
+    sol = solve_ivp(f, (0.0, t_end), Y0.ravel(), method="DOP853", rtol=rtol, atol=1e-9,
+                    t_eval=r.t[~r.is_event])
+    wall = time.perf_counter() - w0
+    Yd = sol.y.T.reshape(-1, 2 * M, 2)
+    diff = np.abs(Yd[:, :M] - r.Y[~r.is_event][:, :M])
+    return {"max_position_difference": float(diff.max()), "dense_wall_time": wall,
+            "production_wall_time": r.stats["wall_time"], "dense_rhs_evaluations": int(sol.nfev),
+            "production_rhs_evaluations": int(r.stats["rhs_evaluations"])}
+
+
+def crossing_summary(result) -> dict:
+    """Energy and momentum change per crossing and bend angles, for one run.
+
+    Energies relative to M n^2 L^2, momenta relative to M n L (linear) and M n L^2 (angular).
+    """
+    c = result.crossings
+    p = result.params
+    Mtot = float(result.masses.sum())
+    n = p.mean_motion
+    if c.size == 0:
+        return {"n": 0}
+    dke = c["d_kinetic_energy"] / result.energy_scale
+    return {"n": int(c.size), "sum_dE": float(dke.sum()), "max_abs_dE": float(np.abs(dke).max()),
+            "max_dp": float(np.abs(c["d_momentum"]).max() / (Mtot * n * p.length)),
+            "max_dH": float(np.abs(c["d_angular_momentum"]).max() / result.angular_momentum_scale),
+            "max_bend_deg": float(np.degrees(np.abs(c["bend_angle"]).max())),
+            "mean_bend_deg": float(np.degrees(np.abs(c["bend_angle"]).mean())),
+            "min_sdot_ratio": float(np.min(np.abs(c["sdot_after"] / c["sdot_before"]))),
+            "max_sdot_ratio": float(np.max(np.abs(c["sdot_after"] / c["sdot_before"])))}
+
+
+def slack_summary(result) -> dict:
+    """Where and when a string would have to push (negative tension).
+
+    Returns min tension (N) with its time (s) and arc position (m, string midpoint), the
+    fraction of (sample, string) pairs that push, the first time any string pushes (s or
+    None), the share of the run's duration with some string pushing, and the largest tension.
+    """
+    T = result.tension
+    p = result.params
+    i, j = np.unravel_index(np.argmin(T), T.shape)
+    neg = T < 0.0
+    any_neg = neg.any(axis=1)
+    first = float(result.t[np.argmax(any_neg)]) if any_neg.any() else None
+    return {"min_tension": float(T[i, j]), "t_min": float(result.t[i]),
+            "s_min": float((j + 0.5) * p.string_length), "fraction_pushing": float(neg.mean()),
+            "first_push_time": first, "time_share_pushing": float(any_neg.mean()),
+            "max_tension": float(T.max())}
+
+
+def drift_directions(result, fraction: float = 0.5) -> dict:
+    """Sign of the along-track (flight direction) displacement x of each body.
+
+    Evaluated at ``fraction`` of the run's duration, in the paper's orbiting frame (m), plus the
+    crawler's direction of travel along the tether and in z.
+    """
+    i = int(np.argmin(np.abs(result.t - fraction * result.t_final)))
+    out = {"t": float(result.t[i])}
+    for name in ("crawler", "mother", "subsatellite"):
+        xz = result.body(name)
+        out[name + "_x"] = float(xz[i, 0])
+    cz = result.body("crawler")[:, 1]
+    out["crawler_dz"] = float(cz[i] - cz[0])  # z toward the Earth: negative = rising
+    out["crawler_ds"] = float(result.s[i] - result.s[0])
+    return out
+
+
+def convergence_table(table: np.ndarray, value: str = "arrival_time") -> np.ndarray:
+    """Per lumping, ``value`` against N and its change from the largest N of that lumping."""
+    rows = []
+    for lump in np.unique(table["lumping"]):
+        sub = np.sort(table[table["lumping"] == lump], order="n_particles")
+        ref = sub[value][-1]
+        for r in sub:
+            rows.append((lump, r["n_particles"], r["neutral_point"], r[value], r[value] - ref,
+                         r["n_crossings"]))
+    dt = [("lumping", "U12"), ("n_particles", "i8"), ("neutral_point", "f8"), (value, "f8"),
+          ("minus_finest", "f8"), ("n_crossings", "i8")]
+    return np.array(rows, dtype=dt)
+
+
+def arrival_slope(S0: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Centred finite-difference d t_arrival / d S0 (s per m) on a sorted S0 grid."""
+    S0 = np.asarray(S0, dtype=float)
+    return np.gradient(np.asarray(t, dtype=float), S0)
