@@ -36,11 +36,13 @@ FAIL_STEP_TOO_SMALL = -1
 FAIL_NOT_FINITE = -2
 FAIL_MAX_STEPS = -3
 FAIL_PROJECTION = -4
+FAIL_ZENO = -5
 STATUS_TEXT = {
     FAIL_STEP_TOO_SMALL: "the step size fell below the round-off limit",
     FAIL_NOT_FINITE: "the state or its derivative became non-finite",
     FAIL_MAX_STEPS: "the step budget (max_steps) was used up",
     FAIL_PROJECTION: "the projection onto the constraints did not converge",
+    FAIL_ZENO: "the crawler re-crossed its joint at once (trapped at a kink: crossings would pile up)",
 }
 
 SAFETY = 0.9
@@ -140,10 +142,11 @@ def _dense_sigma(Fd, Y, x, k, rows):
 
 
 @njit(cache=True)
-def _locate(Fd, Y, k, target, g0, g1, rows):
-    """Root of sigma(x) - target on x in [0, 1] by the Illinois method; g0, g1 the end values."""
-    a, b = 0.0, 1.0
-    ga, gb = g0, g1
+def _locate(Fd, Y, k, target, a, b, ga, gb, rows):
+    """Root of sigma(x) - target in [a, b] (ga, gb of opposite signs) by the Illinois method.
+
+    Returns the bracket end on the far side of the root: the crawler has reached the joint.
+    """
     side = 0
     for _ in range(200):
         x = (a * gb - b * ga) / (gb - ga)
@@ -164,8 +167,55 @@ def _locate(Fd, Y, k, target, g0, g1, rows):
             side = 1
         if b - a < 1e-15:
             break
-    # the bracket end on the far side of the root: the crawler has reached the joint
     return b
+
+
+N_SCAN = 16
+
+
+@njit(cache=True)
+def _find_event(Fd, Y, k, Lc, sig0, rows):
+    """First time in the step at which the crawler leaves its string, by scanning the dense output.
+
+    Returns (status, x): REACHED_T_STOP if it stays on the string, EVENT_FORWARD/BACKWARD with
+    the located x in [0, 1], or FAIL_ZENO when it leaves again at once after a crossing.
+    """
+    xa, sa = 0.0, sig0
+    for i in range(1, N_SCAN + 1):
+        xb = i / N_SCAN
+        sb = _dense_sigma(Fd, Y, xb, k, rows)
+        if sb >= Lc or sb <= 0.0:
+            target = Lc if sb >= Lc else 0.0
+            status = EVENT_FORWARD if sb >= Lc else EVENT_BACKWARD
+            if sa == target:
+                # the step began on this very end (just crossed): find an instant inside first
+                xi = xb
+                found = False
+                for _ in range(60):
+                    xi *= 0.5
+                    si = _dense_sigma(Fd, Y, xi, k, rows)
+                    if 0.0 < si < Lc:
+                        found = True
+                        break
+                    xb, sb = xi, si
+                if not found:
+                    return FAIL_ZENO, 0.0
+                xa, sa = xi, si
+            return status, _locate(Fd, Y, k, target, xa, xb, sa - target, sb - target, rows)
+        xa, sa = xb, sb
+    return REACHED_T_STOP, 1.0
+
+
+@njit(cache=True)
+def _along(Y, F, k, M):
+    # sigma rate and acceleration of the crawler relative to particle k-1, along string k
+    N = M - 1
+    dx = Y[k, 0] - Y[k - 1, 0]
+    dy = Y[k, 1] - Y[k - 1, 1]
+    ln = math.sqrt(dx * dx + dy * dy)
+    v = ((Y[M + N, 0] - Y[M + k - 1, 0]) * dx + (Y[M + N, 1] - Y[M + k - 1, 1]) * dy) / ln
+    a = ((F[M + N, 0] - F[M + k - 1, 0]) * dx + (F[M + N, 1] - F[M + k - 1, 1]) * dy) / ln
+    return v, a
 
 
 @njit(cache=True)
@@ -245,22 +295,25 @@ def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, at
             rejected = True
         n_steps += 1
         # -- events: the crawler reaches an end of its string ---------------------------
+        # The dense output is scanned whenever the crawler could have reached an end within
+        # the step (a bound from its speed and acceleration at the step start), so that an
+        # excursion past a joint and back inside one step is not missed.
         status = REACHED_T_STOP
         x_ev = 1.0
+        dense = i_out < t_out.shape[0] and t_out[i_out] <= t_new
+        near = False
         if k > 0:
             sig_new = crawler_sigma(Ynew[:M], k)
-            if sig < Lc and sig_new >= Lc:
-                status = EVENT_FORWARD
-            elif sig > 0.0 and sig_new <= 0.0:
-                status = EVENT_BACKWARD
-        dense = status != REACHED_T_STOP or (i_out < t_out.shape[0] and t_out[i_out] <= t_new)
-        if dense:
+            v0, a0 = _along(Y, K[0], k, M)
+            reach = 2.0 * (abs(v0) * hh + 0.5 * abs(a0) * hh * hh) + abs(sig_new - sig)
+            near = min(sig, sig_new) - reach <= 0.0 or max(sig, sig_new) + reach >= Lc
+        if dense or near:
             _dense_coeffs(K, Y, Ynew, hh, A, D, Fd, tmp, minv, k, n, mu, R0, grav, lam, ws)
             n_rhs += 3
-            if status == EVENT_FORWARD:
-                x_ev = _locate(Fd, Y, k, Lc, sig - Lc, sig_new - Lc, rows)
-            elif status == EVENT_BACKWARD:
-                x_ev = _locate(Fd, Y, k, 0.0, sig, sig_new, rows)
+            if near:
+                status, x_ev = _find_event(Fd, Y, k, Lc, sig, rows)
+                if status == FAIL_ZENO:
+                    return FAIL_ZENO, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
             t_ev = t + x_ev * hh
             while i_out < t_out.shape[0] and t_out[i_out] <= t_new and (
                     status == REACHED_T_STOP or t_out[i_out] < t_ev):

@@ -34,10 +34,34 @@ def _diagnostics(Ys, ks, minv, Lc, n, mu, R0, grav, tension, sigma, res, ws, lam
         res[i] = residual(pos, k, Lc)
 
 
+def _check_initial(params: TetherParams, S0, initial) -> tuple[np.ndarray, int]:
+    if S0 is not None:
+        raise ValueError(f"S0={S0!r} with initial=...: give one of them (S0=None with an initial state)")
+    try:
+        Y0, k0 = initial
+        Y0 = np.array(Y0, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("initial must be a pair (Y0, k0): Y0 of shape (2(N+1), 2), k0 an int") from None
+    N = params.n_particles
+    if Y0.shape != (2 * (N + 1), 2) or not np.all(np.isfinite(Y0)):
+        raise ValueError(f"initial Y0 has shape {Y0.shape}; a finite array of shape {(2 * (N + 1), 2)} is required")
+    if isinstance(k0, bool) or not isinstance(k0, (int, np.integer)) or not 0 <= k0 <= N - 1:
+        raise ValueError(f"initial k0={k0!r} must be an integer string index in 0..{N - 1} (0: no crawler)")
+    res = residual(Y0[: N + 1], int(k0), params.string_length)
+    if res > 1e-8:
+        raise ValueError(f"initial Y0 violates the constraints by {res:.3e} m; at most 1e-8 m is allowed")
+    if k0 > 0:
+        sig = crawler_sigma(Y0[: N + 1], int(k0))
+        if not -1e-9 <= sig <= params.string_length + 1e-9:
+            raise ValueError(f"initial crawler sigma={sig!r} m is off string {k0} (0..{params.string_length} m)")
+    return Y0, int(k0)
+
+
 def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float = 20000.0,
              dt_out: float = 10.0, *, rtol: float = 1e-11, atol: float = 1e-9,
              max_step: float | None = None, proj_tol: float = 1e-10,
-             max_steps: int = 5_000_000, progress: bool = False) -> SimulationResult:
+             max_steps: int = 5_000_000, progress: bool = False,
+             initial: tuple[np.ndarray, int] | None = None) -> SimulationResult:
     """Simulate the tether and crawler from the straight equilibrium (MODEL.md section 3).
 
     Parameters
@@ -62,6 +86,10 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         Step budget; when it runs out the run fails (with its partial result kept).
     progress : bool
         Show a tqdm progress bar over simulated time.
+    initial : (Y0, k0) or None
+        Start from this Hill-frame state instead of the straight equilibrium: ``Y0`` of shape
+        (2(N+1), 2) as in ``SimulationResult.Y`` and the crawler's string ``k0`` (0: no
+        crawler). It must satisfy the constraints to 1e-8 m; S0 must then be None.
 
     Returns
     -------
@@ -96,14 +124,20 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     n, mu, R0 = params.mean_motion, params.mu, params.orbit_radius
     grav = GRAVITY_CODES[params.gravity]
     mode = CROSSING_CODES[params.crossing]
-    m, minv = system_arrays(params, with_crawler=S0 is not None)
     ws, lam = workspace(N)
 
-    Y = straight_state(params, S0)
-    if S0 is None:
-        k, joined = 0, None
+    if initial is not None:
+        Y, k = _check_initial(params, S0, initial)
+        joined = None
+        if k > 0:
+            S0 = float((k - 1) * Lc + crawler_sigma(Y[:M], k))
     else:
-        k, joined = starting_string(params, S0, Y)
+        Y = straight_state(params, S0)
+        if S0 is None:
+            k, joined = 0, None
+        else:
+            k, joined = starting_string(params, S0, Y)
+    m, minv = system_arrays(params, with_crawler=k > 0)
 
     grid = np.arange(1, int(math.floor(t_end / dt_out)) + 1) * dt_out
     grid = grid[grid < t_end]
@@ -175,7 +209,6 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         ev_t.append(t)
         ev_Y.append(Y.copy())
         ev_k.append(k)
-        h = 0.0  # restart the step-size selection: velocities jumped
     if bar is not None:
         bar.close()
     stats["wall_time"] = time.perf_counter() - wall0
