@@ -1,0 +1,67 @@
+"""The command line contract of `python -m tetherlib simulate`."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tetherlib import MAST_6, SimulationResult, simulate
+from tetherlib.cli import main
+
+KEYS = {"arrival_time", "arrival_end", "t_final", "crossings", "neutral_point", "samples", "energy_drift",
+        "angular_momentum_drift", "max_constraint_residual", "min_tension", "wall_time"}
+
+
+def _json(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_json_contract(capsys, tmp_path):
+    out = tmp_path / "run.npz"
+    d = _json(capsys, ["simulate", "--particles", "6", "--s0", "600", "--json", "--out", str(out)])
+    assert KEYS <= d.keys()
+    ref = simulate(MAST_6, 600.0)
+    assert d["arrival_end"] == "mother" and d["arrival_time"] == pytest.approx(ref.arrival_time, rel=1e-12)
+    assert d["crossings"] == ref.n_crossings and d["neutral_point"] == pytest.approx(MAST_6.neutral_point)
+    assert d["energy_drift"] < 1e-7 and d["max_constraint_residual"] < 1e-6
+    ts = [s["t"] for s in d["samples"]]
+    assert ts[0] == 0.0 and ts[-1] == d["t_final"] and ts[1] == 500.0
+    assert np.all(np.diff(ts) > 0)
+    first = d["samples"][0]
+    assert first["k"] == 3 and first["s"] == pytest.approx(600.0)
+    assert first["mother"][1] < 0 < first["subsatellite"][1]  # z toward the Earth: mother on top
+    assert set(first) == {"t", "s", "k", "mother", "subsatellite", "crawler"}
+    back = SimulationResult.load(out)
+    assert back.t_final == d["t_final"]
+
+
+def test_options_reach_the_model(capsys):
+    d = _json(capsys, ["simulate", "--particles", "6", "--s0", "650", "--crossing", "plastic", "--gravity", "linear",
+                       "--lumping", "conserve", "--m-crawler", "2.0", "--t-end", "1500", "--sample-every", "1000", "--json"])
+    assert d["params"]["crossing"] == "plastic" and d["params"]["gravity"] == "linear"
+    assert d["params"]["lumping"] == "conserve" and d["params"]["m_crawler"] == 2.0
+    assert [s["t"] for s in d["samples"]] == [0.0, 1000.0, 1500.0]
+
+
+def test_no_arrival_gives_nulls(capsys):
+    d = _json(capsys, ["simulate", "--particles", "6", "--s0", "650", "--t-end", "100", "--json"])
+    assert d["arrival_time"] is None and d["arrival_end"] is None and d["t_final"] == 100.0
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["simulate", "--particles", "1", "--s0", "600"], "n_particles=1"),
+    (["simulate", "--particles", "6", "--s0", "-3"], "S0=-3.0"),
+    (["simulate", "--particles", "6", "--s0", "600", "--crossing", "sticky"], "--crossing"),
+    (["simulate", "--particles", "6"], "--s0"),
+    (["simulate", "--particles", "6", "--s0", "600", "--t-end", "0"], "t_end=0.0"),
+    (["simulate", "--particles", "6", "--s0", "600", "--m-sub", "-1"], "m_sub=-1.0"),
+    (["simulate", "--particles", "6", "--s0", "600", "--sample-every", "0"], "--sample-every"),
+    (["simulate", "--particles", "six", "--s0", "600"], "--particles"),
+])
+def test_bad_arguments_one_line_status_2(argv, fragment):
+    p = subprocess.run([sys.executable, "-m", "tetherlib", *argv], capture_output=True, text=True)
+    assert p.returncode == 2
+    err = p.stderr.strip().splitlines()
+    assert len(err) == 1 and fragment in err[0] and "Traceback" not in p.stderr
