@@ -216,3 +216,18 @@ def test_orbiting_frame_origin_and_axes(run6):
     # mother on top (negative z: away from the Earth), subsatellite below
     assert orb[0, 0, 1] < 0 < orb[0, 5, 1]
     assert np.allclose(orb[0, :, 0], 0.0, atol=1e-12)
+
+
+def test_time_to_reach_and_slack(run6):
+    r = run6
+    t300 = r.time_to_reach(300.0)
+    assert 0.0 < t300 < r.t_final
+    i = np.searchsorted(r.t, t300)
+    assert r.s[i - 1] > 300.0 >= r.s[i]
+    assert r.time_to_reach(0.0) == pytest.approx(r.t_final, abs=1e-6)
+    assert r.time_to_reach(900.0) is None
+    sl = r.slack()
+    assert (sl["first_time"] is None) == (r.min_tension >= 0.0)
+    r101 = simulate(MAST, 650.0, t_end=2000.0, dt_out=10.0)
+    sl = r101.slack()
+    assert sl["first_time"] is not None and r101.tension[np.searchsorted(r101.t, sl["first_time"])].min() < 0

@@ -150,6 +150,42 @@ class SimulationResult:
         """Smallest string tension over the run, N (negative: some string pushed)."""
         return float(self.tension.min()) if self.tension.size else float("nan")
 
+    def time_to_reach(self, s_target: float) -> float | None:
+        """First time the crawler's arc length s reaches ``s_target`` (m), s; None if never.
+
+        Linear interpolation between output samples, so the accuracy is that of the output grid
+        (``dt_out``). Useful where the arrival time itself is ill-conditioned (see notebooks).
+        """
+        s = self.s
+        S0 = s[0]
+        if not np.isfinite(S0):
+            raise ValueError("time_to_reach needs a run with a crawler (S0 is None)")
+        side = np.sign(S0 - s_target)
+        if side == 0:
+            return 0.0
+        beyond = np.nonzero(np.sign(s - s_target) != side)[0]
+        if beyond.size == 0:
+            return None
+        i = beyond[0]
+        f = (S0 if i == 0 else s[i - 1]) - s_target
+        g = s[i] - s_target
+        return float(self.t[i - 1] + (self.t[i] - self.t[i - 1]) * f / (f - g))
+
+    def slack(self) -> dict:
+        """Where the rigid strings had to push: first time and string of a negative tension.
+
+        Returns a dict with ``first_time`` (s or None), ``first_string`` (1..N-1 or None),
+        ``fraction`` (share of output samples with some string in compression) and ``min_tension`` (N).
+        """
+        neg = self.tension < 0.0
+        rows = np.nonzero(neg.any(axis=1))[0]
+        if rows.size == 0:
+            return {"first_time": None, "first_string": None, "fraction": 0.0, "min_tension": self.min_tension}
+        i = rows[0]
+        j = int(np.argmin(self.tension[i]))
+        return {"first_time": float(self.t[i]), "first_string": j + 1,
+                "fraction": float(rows.size / self.t.size), "min_tension": self.min_tension}
+
     def body(self, name: str, frame: str = "orbiting") -> np.ndarray:
         """Track (n, 2) of ``mother``, ``subsatellite`` or ``crawler`` in ``orbiting`` or ``hill`` frame, m."""
         idx = {"mother": 0, "subsatellite": self.params.n_particles - 1, "crawler": self.params.n_particles}
