@@ -84,11 +84,13 @@ def _err_norm(K, h, Y, Ynew, rtol, atol_pos, atol_vel, E3, E5):
 
 @njit(cache=True)
 def _stage(K, s, Y, h, A, out):
-    out[:, :] = Y
-    for j in range(s):
-        a = A[s, j]
-        if a != 0.0:
-            out += (h * a) * K[j]
+    # explicit loops: numba would allocate a temporary for every `out += c * K[j]`
+    for i in range(Y.shape[0]):
+        for c in range(2):
+            acc = 0.0
+            for j in range(s):
+                acc += A[s, j] * K[j, i, c]
+            out[i, c] = Y[i, c] + h * acc
 
 
 @njit(cache=True)
@@ -268,9 +270,12 @@ def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, at
             for s in range(1, N_STAGES):
                 _stage(K, s, Y, hh, A, tmp)
                 rhs(tmp, K[s], minv, k, n, mu, R0, grav, lam, ws)
-            Ynew[:, :] = Y
-            for s in range(N_STAGES):
-                Ynew += (hh * Bc[s]) * K[s]
+            for i in range(M2):
+                for c in range(2):
+                    acc = 0.0
+                    for s in range(N_STAGES):
+                        acc += Bc[s] * K[s, i, c]
+                    Ynew[i, c] = Y[i, c] + hh * acc
             rhs(Ynew, K[N_STAGES], minv, k, n, mu, R0, grav, lam, ws)
             n_rhs += N_STAGES
             if not np.all(np.isfinite(K[N_STAGES])) or not np.all(np.isfinite(Ynew)):
