@@ -1,0 +1,235 @@
+"""Measurement primitives of ``tetherlib bench``: RHS cost, whole runs, child processes.
+
+Timings are wall-clock (``time.perf_counter``) and summarised as median, min and max. Child
+processes measure what only a fresh interpreter shows: ``import tetherlib``, the start-up of
+the first ``simulate`` (loading the numba cache, or compiling with an empty one) and peak memory.
+"""
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ENERGY_BOUND, RESIDUAL_BOUND = 1e-6, 1e-6
+
+
+def _stats(xs: list[float]) -> dict:
+    return {"median": statistics.median(xs), "min": min(xs), "max": max(xs), "n": len(xs)}
+
+
+def _params(N: int):
+    from .params import MAST
+    return MAST.with_(n_particles=N)
+
+
+def _state(N: int, seed: int = 0):
+    """A bent, moving chain that satisfies every constraint exactly (crawler at 0.65 L)."""
+    import numpy as np
+
+    p = _params(N)
+    Lc, M = p.string_length, N + 1
+    rng = np.random.default_rng(seed)
+    th = np.pi + rng.normal(0.0, 0.2, N - 1)
+    om = rng.normal(0.0, 0.02 / Lc, N - 1)
+    d = Lc * np.stack([np.cos(th), np.sin(th)], axis=1)
+    dd = om[:, None] * np.stack([-d[:, 1], d[:, 0]], axis=1)
+    Y = np.zeros((2 * M, 2))
+    Y[1:N] = np.cumsum(d, axis=0)
+    Y[M + 1:M + N] = np.cumsum(dd, axis=0)
+    Y[:N, 0] += 600.0
+    k = min(int(0.65 * (N - 1)) + 1, N - 1)
+    e = d[k - 1] / Lc
+    Y[N] = Y[k - 1] + 0.3 * d[k - 1]
+    Y[M + N] = Y[M + k - 1] + 0.01 * e + 0.3 * dd[k - 1]
+    return p, Y, k
+
+
+def _rhs_loop(Y, F, minv, k, n, mu, R0, grav, lam, ws, calls):
+    for _ in range(calls):
+        _RHS(Y, F, minv, k, n, mu, R0, grav, lam, ws)
+    return F[0, 0]
+
+
+_RHS = None
+_LOOP = None
+
+
+def _loop():
+    """The timing loop, compiled on first use (``rhs`` called from compiled code, as the integrator does)."""
+    global _RHS, _LOOP
+    if _LOOP is None:
+        from numba import njit
+
+        from .integrator import rhs
+        _RHS = rhs
+        _LOOP = njit(cache=True)(_rhs_loop)
+    return _LOOP
+
+
+def rhs_costs(ns, dense_max: int, reps: int) -> list[dict]:
+    """Seconds per right-hand side: production (compiled loop, and one call from Python) and dense."""
+    import numpy as np
+
+    from . import dense
+    from .chain import workspace
+    from .initial import system_arrays
+    from .integrator import rhs
+
+    loop = _loop()
+    rows = []
+    for N in ns:
+        p, Y, k = _state(N)
+        M = N + 1
+        _, minv = system_arrays(p)
+        ws, lam = workspace(N)
+        F = np.empty_like(Y)
+        a = (minv, k, p.mean_motion, p.mu, p.orbit_radius, 0)
+        loop(Y, F, *a, lam, ws, 1)
+        t0 = time.perf_counter()
+        loop(Y, F, *a, lam, ws, 100)
+        calls = max(100, int(0.1 / max((time.perf_counter() - t0) / 100, 1e-9)))
+        prod, py = [], []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            loop(Y, F, *a, lam, ws, calls)
+            prod.append((time.perf_counter() - t0) / calls)
+            t0 = time.perf_counter()
+            for _ in range(1000):
+                rhs(Y, F, *a, lam, ws)
+            py.append((time.perf_counter() - t0) / 1000)
+        row = {"N": N, "production_s": _stats(prod), "production_pycall_s": _stats(py)}
+        if N <= dense_max:
+            acc_d, lam_d = dense.accelerations(Y[:M], Y[M:], *a)
+            row["agreement_acc"] = float(np.linalg.norm(F[M:] - acc_d) / np.linalg.norm(acc_d))
+            row["agreement_lambda"] = float(np.linalg.norm(lam - lam_d) / np.linalg.norm(lam_d))
+            q = Y[:M].ravel()
+            pq = dense.constraint_jacobian(q, N, k, p.string_length)
+            nq, nc = q.size, pq.shape[0]
+            kkt = np.zeros((nq + nc, nq + nc))
+            kkt[:nq, :nq] = np.diag(np.repeat(1.0 / minv, 2))
+            kkt[:nq, nq:], kkt[nq:, :nq] = -pq.T, pq
+            b = np.ones(nq + nc)
+            dcalls = max(1, int(0.2 / _timed(lambda: dense.accelerations(Y[:M], Y[M:], *a))))
+            dense_t, solve_t = [], []
+            for _ in range(reps):
+                dense_t.append(_timed(lambda: dense.accelerations(Y[:M], Y[M:], *a), dcalls))
+                solve_t.append(_timed(lambda: np.linalg.solve(kkt, b), dcalls))
+            row["dense_s"], row["dense_lu_only_s"] = _stats(dense_t), _stats(solve_t)
+            row["ratio_dense_over_production"] = row["dense_s"]["median"] / row["production_s"]["median"]
+        rows.append(row)
+    return rows
+
+
+def _timed(fn, calls: int = 1) -> float:
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    return (time.perf_counter() - t0) / calls
+
+
+def _run_summary(walls, end, t_final, crossings, nfev, drift, res) -> dict:
+    return {"wall_s": _stats(walls), "end": end, "t_final": t_final, "crossings": crossings,
+            "rhs_evaluations": nfev, "s_per_rhs": statistics.median(walls) / nfev,
+            "energy_drift": drift, "max_residual_m": res,
+            "accurate": bool(drift < ENERGY_BOUND and res < RESIDUAL_BOUND)}
+
+
+def production_run(N: int, S0: float, t_end: float, reps: int) -> dict:
+    """Whole ``simulate`` run (warm cache), median of ``reps``."""
+    from .simulate import simulate
+
+    p = _params(N)
+    walls = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        r = simulate(p, S0, t_end=t_end)
+        walls.append(time.perf_counter() - t0)
+    res = max(r.max_residual, float(r.residual.max()))
+    out = _run_summary(walls, r.end, r.t_final, r.n_crossings, r.stats["rhs_evaluations"],
+                       r.energy_drift, res)
+    out["crossing_times"] = [float(x) for x in r.crossings["t"]]
+    return out
+
+
+def scipy_run(N: int, S0: float, t_end: float, reps: int, dense_rhs: bool) -> dict:
+    """The same run by scipy's DOP853 with the dense (or the compiled) right-hand side."""
+    from .events import dense_rhs_factory, scipy_rhs, scipy_simulate
+
+    p = _params(N)
+    walls = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        s = scipy_simulate(p, S0, t_end, rhs_factory=dense_rhs_factory if dense_rhs else scipy_rhs)
+        walls.append(time.perf_counter() - t0)
+    out = _run_summary(walls, s["end"], s["t_final"], len(s["crossings"]), s["nfev"],
+                       s["energy_drift"], s["max_residual"])
+    out["crossing_times"] = [c[0] for c in s["crossings"]]
+    return out
+
+
+_CHILD = """
+import json, resource, sys, time, tracemalloc
+t0 = time.perf_counter()
+import tetherlib as tl
+t1 = time.perf_counter()
+N, S0, t_end, reps, mem = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]), sys.argv[5] == "1"
+p, out = tl.MAST.with_(n_particles=N), {"import_s": t1 - t0, "walls_s": []}
+if mem:
+    tl.simulate(tl.MAST_6, 650.0, t_end=10.0)
+    out["rss_before_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    tracemalloc.start()
+for _ in range(reps):
+    t2 = time.perf_counter()
+    tl.simulate(p, S0, t_end=t_end)
+    out["walls_s"].append(time.perf_counter() - t2)
+if mem:
+    out["traced_peak_b"] = tracemalloc.get_traced_memory()[1]
+out["peak_rss_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps(out))
+"""
+
+
+def _child(args, env=None) -> dict:
+    out = subprocess.run([sys.executable, "-c", _CHILD, *map(str, args)], capture_output=True,
+                         text=True, env=env, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def startup_costs(cfg: dict, reps: int, fresh: bool) -> dict:
+    """Import time, warm-cache start-up and (optionally) the empty-cache compile cost, in children.
+
+    Start-up of the first ``simulate`` = its wall time minus that of the same call repeated in
+    the same process (N = 101, S0 = 650 m, with a joint crossing, so every kernel is needed).
+    """
+    case = (101, 650.0, cfg["t_start"], 2, 0)
+    _child(case)  # make sure the on-disk cache is warm
+    warm = [_child(case) for _ in range(reps)]
+    out = {"import_s": _stats([w["import_s"] for w in warm]),
+           "warm_first_simulate_s": _stats([w["walls_s"][0] for w in warm]),
+           "warm_startup_s": _stats([w["walls_s"][0] - w["walls_s"][1] for w in warm]),
+           "fresh_compile_s": None, "fresh_import_s": None}
+    if fresh:
+        runs = []
+        for _ in range(reps):
+            with tempfile.TemporaryDirectory() as d:
+                runs.append(_child(case, dict(os.environ, NUMBA_CACHE_DIR=d)))
+        out["fresh_compile_s"] = _stats([w["walls_s"][0] - w["walls_s"][1] for w in runs])
+        out["fresh_import_s"] = _stats([w["import_s"] for w in runs])
+    return out
+
+
+def memory_cost(N: int, t_end: float) -> dict:
+    """Peak memory of one ``simulate`` run in a child process.
+
+    ``peak_rss_mb``: ``getrusage(RUSAGE_SELF).ru_maxrss`` at the end (the whole process: Python,
+    numpy, scipy, numba/LLVM); ``rss_before_mb``: the same after loading the kernels;
+    ``traced_peak_mb``: tracemalloc's peak of the allocations during the run (numpy arrays and
+    Python objects; numba's own run-time allocations are not traced).
+    """
+    r = _child((N, 650.0, t_end, 1, 1))
+    return {"N": N, "t_end": t_end, "peak_rss_mb": r["peak_rss_kb"] / 1024.0,
+            "rss_before_mb": r["rss_before_kb"] / 1024.0, "traced_peak_mb": r["traced_peak_b"] / 2**20}
