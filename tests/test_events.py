@@ -125,9 +125,11 @@ def test_scipy_rhs_matches_the_dense_reference():
         scipy_rhs(p, N)
 
 
-def test_scipy_driver_reproduces_simulate():
+@pytest.mark.parametrize("dt_out", [10.0, 1000.0])
+def test_scipy_driver_reproduces_simulate(dt_out):
+    # dt_out = 1000 s leaves the segment after the crossing (1193 s to 1623 s) with no output
     r = tl.simulate(P6, 650.0, t_end=3000.0)
-    s = scipy_simulate(P6, 650.0, 3000.0)
+    s = scipy_simulate(P6, 650.0, 3000.0, dt_out=dt_out)
     assert s["end"] == r.end == "subsatellite"
     assert [c[1] for c in s["crossings"]] == list(r.crossings["joint"])
     assert np.allclose([c[0] for c in s["crossings"]], r.crossings["t"], rtol=0, atol=1e-6)

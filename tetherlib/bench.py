@@ -28,6 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="few N, 1 repetition, short runs (for tests)")
     parser.add_argument("--reps", type=int, default=None, help="repetitions per timing (default 3; 1 with --quick)")
     parser.add_argument("--dense-reps", type=int, default=None, help="repetitions of the dense whole run (default: --reps)")
+    parser.add_argument("--markdown", action="store_true", help="print the results as Markdown tables (for the README)")
+    parser.add_argument("--from-json", default=None, metavar="PATH",
+                        help="do not measure: format the results saved by an earlier --json run")
     parser.add_argument("--no-fresh-compile", action="store_true", help="skip the empty-cache compile measurement")
 
 
@@ -148,6 +151,47 @@ def run(args) -> int:
         if v is not None and v < 1:
             print(f"tetherlib bench: error: --{name.replace('_', '-')}={v} must be >= 1", file=sys.stderr)
             return 2
-    m = measure(quick=args.quick, reps=args.reps, dense_reps=args.dense_reps, fresh=not args.no_fresh_compile)
-    print(json.dumps(m) if args.json else report(m))
+    if args.from_json:
+        try:
+            with open(args.from_json) as f:
+                m = json.load(f)
+        except (OSError, ValueError) as err:
+            print(f"tetherlib bench: error: --from-json={args.from_json}: {err}", file=sys.stderr)
+            return 2
+    else:
+        m = measure(quick=args.quick, reps=args.reps, dense_reps=args.dense_reps,
+                    fresh=not args.no_fresh_compile)
+    print(json.dumps(m) if args.json else markdown(m) if args.markdown else report(m))
     return 0
+
+
+def markdown(m: dict) -> str:
+    """The headline numbers as Markdown tables: per-RHS cost by N, whole runs, start-up, targets."""
+    def ms(s, scale=1e6):
+        return "-" if s is None else f"{s['median'] * scale:.3g} ({s['min'] * scale:.3g}-{s['max'] * scale:.3g})"
+
+    mc, st, mem = m["machine"], m["startup"], m["memory"]
+    out = [f"Measured by `python -m tetherlib bench` on {mc['cpu_count']} cores (load average "
+           f"{mc['load_avg_start'][0]:.1f} at the start, {mc['load_avg_end'][0]:.1f} at the end); median "
+           f"(min-max) of {m['config']['reps']} repetitions.", "",
+           "| N | production us/RHS | dense us/RHS | dense / production |", "|---:|---:|---:|---:|"]
+    for r in m["rhs"]:
+        ratio = r.get("ratio_dense_over_production")
+        out.append(f"| {r['N']} | {ms(r['production_s'])} | {ms(r.get('dense_s'))} | "
+                   f"{'-' if ratio is None else f'{ratio:.0f}x'} |")
+    out += ["", "| run | wall s | end | crossings | us/RHS | energy drift | residual m |",
+            "|---|---:|---|---:|---:|---:|---:|"]
+    for name, r in m["runs"].items():
+        out.append(f"| {name} | {ms(r['wall_s'], 1.0)} | {r['end']} at {r['t_final']:.1f} s | {r['crossings']} | "
+                   f"{r['s_per_rhs'] * 1e6:.3g} | {r['energy_drift']:.1e} | {r['max_residual_m']:.1e} |")
+    out += ["", f"Whole run N=101, S0=650 m to {m['config']['t_short']:g} s: dense / production "
+                f"{m['ratio_dense_over_production_run']:.0f}x. `import tetherlib` {ms(st['import_s'], 1.0)} s; "
+                f"second process (warm cache) start-up {ms(st['warm_startup_s'], 1.0)} s; one-time compile "
+                f"(empty cache) {ms(st['fresh_compile_s'], 1.0)} s; peak memory N={mem['N']} "
+                f"{mem['peak_rss_mb']:.0f} MB (process ru_maxrss).", "",
+            "| target | measured | met |", "|---|---:|---|"]
+    for t in m["targets"]:
+        v = t["value"]
+        out.append(f"| {t['target']} | {f'{v:.3g}' if isinstance(v, float) else v} | "
+                   f"{ {True: 'yes', False: 'NO', None: 'n/a'}[t['met']] } |")
+    return "\n".join(out)

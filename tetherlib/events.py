@@ -155,8 +155,10 @@ def scipy_simulate(params: TetherParams, S0: float, t_end: float, *, rhs_factory
         nfev += sol.nfev
         if sol.status < 0:
             raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1] if sol.t.size else t} s: {sol.message}")
-        for j in range(sol.t.size):
-            ts.append(float(sol.t[j]))
+        # scipy returns an empty list, not an array, when no t_eval point preceded the event
+        t_seg = np.asarray(sol.t, dtype=float)
+        for j in range(t_seg.size):
+            ts.append(float(t_seg[j]))
             Ys.append(sol.y[:, j].reshape(2 * M, 2))
             ks.append(k)
         if sol.status == 0:
