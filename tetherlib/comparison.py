@@ -42,6 +42,28 @@ def early_index(result: SimulationResult, fraction: float = 0.25) -> int:
     return int(np.argmax(done)) if done.any() else result.t.size - 1
 
 
+def approach_time(result: SimulationResult, within: float = 100.0) -> float | None:
+    """First time (s) the crawler comes within ``within`` m (along the tether) of the end body it
+    heads for, linearly interpolated between samples; None if it never does.
+
+    Unlike the arrival time, this first approach is insensitive to integration tolerances: after
+    it, the crawler and the slack, whipping tether near the end body exchange energy erratically.
+    """
+    if not within > 0:
+        raise ValueError(f"within={within!r} must be > 0 m")
+    s = np.nan_to_num(result.s, nan=result.S0)
+    heading_mother = result.end == "mother" or (result.end != "subsatellite" and s[-1] < result.S0)
+    d = s if heading_mother else result.params.length - s
+    hit = np.flatnonzero(d <= within)
+    if hit.size == 0:
+        return None
+    i = int(hit[0])
+    if i == 0 or d[i - 1] == d[i]:
+        return float(result.t[i])
+    w = (d[i - 1] - within) / (d[i - 1] - d[i])
+    return float(result.t[i - 1] + w * (result.t[i] - result.t[i - 1]))
+
+
 def motion_summary(result: SimulationResult, fraction: float = 0.25) -> dict:
     """The motion the figures show, as numbers.
 
@@ -59,7 +81,8 @@ def motion_summary(result: SimulationResult, fraction: float = 0.25) -> dict:
         (the crawler's x drift has the sign Coriolis gives a body moving that way: rising -> -x);
         ``end``; ``arrival_time`` (s or None); ``neutral_point`` and ``displacement`` (S0 minus
         the neutral point, m); ``linear_time`` (s), the rigid-tether linear estimate
-        arccosh(d_end / |displacement|) / (sqrt(3) n) of the time to reach the end body.
+        arccosh(d_end / |displacement|) / (sqrt(3) n) of the time to reach the end body;
+        ``approach_time`` (s), see :func:`approach_time` (within 100 m).
     """
     i = early_index(result, fraction)
     out = {"t_early": float(result.t[i]), "x_early": {}, "dz_early": {}}
@@ -71,6 +94,7 @@ def motion_summary(result: SimulationResult, fraction: float = 0.25) -> dict:
     out["crawler_moves"] = "up" if rising else "down"
     out["coriolis_ok"] = (out["x_early"]["crawler"] < 0.0) == rising
     out["end"], out["arrival_time"] = result.end, result.arrival_time
+    out["approach_time"] = approach_time(result)
     p = result.params
     d = result.S0 - p.neutral_point
     out["neutral_point"], out["displacement"] = p.neutral_point, d
@@ -84,7 +108,8 @@ def _sign(v: float, tol: float = 1e-6) -> str:
     return "0" if abs(v) < tol else ("+x" if v > 0 else "-x")
 
 
-def figure_table(result: SimulationResult, figure: str, fraction: float = 0.25) -> str:
+def figure_table(result: SimulationResult, figure: str, fraction: float = 0.25,
+                 stable: bool = False) -> str:
     """A plain-text table: the paper's statement about ``figure`` beside what ``result`` shows.
 
     Numbers are rounded to what is stable (times to 1 s, lengths to 0.1 m).
@@ -95,6 +120,9 @@ def figure_table(result: SimulationResult, figure: str, fraction: float = 0.25) 
     figure : {"fig2", "fig4", "fig6"}
     fraction : float
         See :func:`motion_summary`.
+    stable : bool
+        Only what is stable under tolerances and machines: signs instead of drift values, no
+        arrival time (the 101-mass arrival moves by hundreds of seconds with the tolerance).
 
     Returns
     -------
@@ -118,6 +146,7 @@ def figure_table(result: SimulationResult, figure: str, fraction: float = 0.25) 
          f"({x['subsatellite']:.1f} m)"),
         ("crawler joins", paper["end"] or "-", m["end"]),
         ("arrival time", "-" if paper["arrival"] is None else f"{paper['arrival']:.0f} s", arr),
+        ("first within 100 m", "", "never" if m["approach_time"] is None else f"{m['approach_time']:.0f} s"),
         ("neutral point", "~620 m (25 m from 600 and 650: ~625 m)", f"{m['neutral_point']:.1f} m"),
         ("S0 - neutral point", "", f"{m['displacement']:.1f} m"),
         ("linear estimate", "", f"{m['linear_time']:.0f} s (rigid tether, to the end body)"),
@@ -125,5 +154,10 @@ def figure_table(result: SimulationResult, figure: str, fraction: float = 0.25) 
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
     lines = [f"{'':{w0}} | {'paper':{w1}} | this run", "-" * (w0 + w1 + 40)]
+    if stable:
+        rows = [(a, b, "(see the sensitivity study)" if a == "arrival time" else
+                 c.split(" (")[0] if a == "crawler x drift" else
+                 f"mother {_sign(x['mother'])}, sub {_sign(x['subsatellite'])}" if a == "mother, sub x early"
+                 else c) for a, b, c in rows]
     lines += [f"{a:{w0}} | {b:{w1}} | {c}" for a, b, c in rows]
     return "\n".join(lines)

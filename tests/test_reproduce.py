@@ -1,0 +1,89 @@
+"""``python -m tetherlib reproduce``: parameters reach the notebooks that have them, figures are
+collected, a report is written, failures give a non-zero status. Runs on two tiny notebooks."""
+import json
+
+import nbformat
+import pytest
+
+from tetherlib import reproduce
+from tetherlib.cli import main
+
+
+def _notebook(path, params_src, body_src):
+    nb = nbformat.v4.new_notebook()
+    p = nbformat.v4.new_code_cell(params_src)
+    p.metadata["tags"] = ["parameters"]
+    nb.cells = [nbformat.v4.new_markdown_cell("# A tiny notebook"), p, nbformat.v4.new_code_cell(body_src)]
+    nb.metadata["kernelspec"] = {"display_name": "Python 3", "language": "python", "name": "python3"}
+    nbformat.write(nb, path)
+
+
+FIG = """
+from pathlib import Path
+import matplotlib.figure
+fig = matplotlib.figure.Figure(figsize=(1, 1))
+fig.add_subplot().plot([0, 1], [0, S0])
+{target}
+fig.savefig(out, dpi=20)
+print("S0 =", S0)
+"""
+
+
+@pytest.fixture()
+def folder(tmp_path):
+    d = tmp_path / "nbs"
+    d.mkdir()
+    _notebook(d / "a_with_fig_dir.ipynb", 'S0 = 600.0\nfig_dir = "../results/figures"',
+              FIG.format(target='Path(fig_dir).mkdir(parents=True, exist_ok=True)\nout = Path(fig_dir, "a.png")'))
+    _notebook(d / "b_png_param.ipynb", 'png_path = "b.png"\nN = 6',
+              "S0 = 1.0\n" + FIG.format(target="out = png_path"))
+    return d
+
+
+def test_parse_value():
+    assert reproduce.parse_value("620.0") == 620.0
+    assert reproduce.parse_value("101") == 101
+    assert reproduce.parse_value("'paper'") == "paper"
+    assert reproduce.parse_value("paper") == "paper"
+    assert reproduce.parse_value("[1, 2]") == [1, 2]
+
+
+def test_dry_run_passes_parameters_only_where_defined(folder, tmp_path, capsys):
+    assert main(["reproduce", "--notebooks", str(folder), "--out", str(tmp_path / "o"), "--dry-run",
+                 "-p", "S0", "620.0", "-p", "N", "11"]) == 0
+    lines = dict(line.split(": ", 1) for line in capsys.readouterr().out.strip().splitlines())
+    a, b = eval(lines["a_with_fig_dir.ipynb"]), eval(lines["b_png_param.ipynb"])
+    assert a == {"S0": 620.0, "fig_dir": str((tmp_path / "o" / "figures").resolve())}
+    assert b == {"N": 11}
+
+
+def test_the_real_notebooks_are_all_selected_in_order():
+    paths = reproduce.select(reproduce.NOTEBOOKS)
+    assert [p.name for p in paths] == sorted(p.name for p in paths)
+    assert {"01_model.ipynb", "02_fig2_fig3_S0_600.ipynb", "05_explorer.ipynb"} <= {p.name for p in paths}
+    assert "fig_dir" in reproduce.notebook_parameters(paths[0])
+
+
+def test_run_executes_collects_figures_and_reports(folder, tmp_path):
+    out = tmp_path / "out"
+    assert main(["reproduce", "--notebooks", str(folder), "--out", str(out), "-p", "S0", "620.0"]) == 0
+    executed = nbformat.read(out / "notebooks" / "a_with_fig_dir.ipynb", as_version=4)
+    printed = "".join(o.get("text", "") for c in executed.cells if c.cell_type == "code" for o in c.outputs)
+    assert "S0 = 620.0" in printed  # the -p value reached the notebook
+    assert (out / "figures" / "a.png").stat().st_size > 0  # written through fig_dir
+    assert (out / "figures" / "b.png").stat().st_size > 0  # copied from the png parameter
+    assert (out / "report" / "index.html").exists()
+    html = (out / "report" / "a_with_fig_dir.html").read_text()
+    assert "fig.savefig" not in html  # code hidden
+    assert set(json.loads((out / "timings.json").read_text())) == {"a_with_fig_dir.ipynb", "b_png_param.ipynb"}
+
+
+def test_a_failing_notebook_gives_status_1(folder, tmp_path):
+    _notebook(folder / "c_fails.ipynb", "x = 1.0", "assert x == 2.0")
+    status = main(["reproduce", "--notebooks", str(folder), "--only", "c_fails", "--out",
+                   str(tmp_path / "o"), "--no-report"])
+    assert status == 1
+
+
+def test_bad_folder_is_reported(tmp_path):
+    assert main(["reproduce", "--notebooks", str(tmp_path / "missing"), "--dry-run"]) == 2

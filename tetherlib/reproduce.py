@@ -1,0 +1,179 @@
+"""``python -m tetherlib reproduce``: run every notebook headless, collect figures, write a report.
+
+Every ``notebooks/*.ipynb`` runs in sorted order (notebooks added later are included
+automatically) with papermill, from the notebooks folder as working directory, so that relative
+paths behave as in JupyterLab. ``-p NAME VALUE`` reaches every notebook whose ``parameters`` cell
+defines NAME; a notebook with a ``fig_dir`` parameter writes its figures straight into
+``OUT/figures``, and any other ``*.png`` path parameter's file is copied there afterwards. The
+executed notebooks go to ``OUT/notebooks`` and an HTML report with the code hidden to
+``OUT/report``. ``--inplace`` instead re-executes the notebooks where they are (``make
+notebooks``), so the stored outputs match the code.
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="results", help="output folder (default: results/)")
+    parser.add_argument("-p", "--parameter", nargs=2, action="append", default=[],
+                        metavar=("NAME", "VALUE"),
+                        help="set a notebook parameter (Python literal), in every notebook that has it")
+    parser.add_argument("--notebooks", default=str(NOTEBOOKS), help="folder of the notebooks")
+    parser.add_argument("--only", action="append", default=[], metavar="NAME",
+                        help="run only notebooks whose file name contains NAME (repeatable)")
+    parser.add_argument("--no-report", action="store_true", help="skip the HTML report")
+    parser.add_argument("--dry-run", action="store_true",
+                        help="list the notebooks and the parameters each would get; run nothing")
+    parser.add_argument("--inplace", action="store_true",
+                        help="re-execute the notebooks in place (stored outputs), no report")
+    parser.add_argument("--timeout", type=float, default=900.0, help="per-cell timeout, s")
+
+
+def parse_value(text: str):
+    """A ``-p`` value: a Python literal (600.0, 101, 'paper', [1, 2]) or else the plain string."""
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def select(folder: Path, only=()) -> list[Path]:
+    """The notebooks to run, sorted by name."""
+    if not folder.is_dir():
+        raise ValueError(f"--notebooks={str(folder)!r} is not a folder")
+    paths = sorted(p for p in folder.glob("*.ipynb") if not p.name.startswith("."))
+    if only:
+        paths = [p for p in paths if any(o in p.name for o in only)]
+    return paths
+
+
+def notebook_parameters(path: Path) -> dict:
+    """Names and default values of the notebook's ``parameters`` cell."""
+    import papermill
+
+    return {name: spec["default"] for name, spec in papermill.inspect_notebook(str(path)).items()}
+
+
+def plan(path: Path, overrides: dict, fig_dir: Path) -> dict:
+    """Parameters to pass to one notebook: the overrides it has, and ``fig_dir`` if it has one."""
+    have = notebook_parameters(path)
+    params = {k: v for k, v in overrides.items() if k in have}
+    if "fig_dir" in have:
+        params["fig_dir"] = str(fig_dir)
+    return params
+
+
+def _pngs_named(path: Path, params: dict, cwd: Path) -> list[Path]:
+    """Figure files named by the notebook's parameters (for notebooks without ``fig_dir``)."""
+    out = []
+    for name, default in notebook_parameters(path).items():
+        value = params.get(name, default)
+        value = value.strip("'\"") if isinstance(value, str) else value
+        if isinstance(value, str) and value.endswith(".png"):
+            out.append((cwd / value).resolve())
+    return out
+
+
+def execute_inplace(path: Path, timeout: float) -> None:
+    """Run ``path`` from its folder and write it back with its outputs (no widget state)."""
+    import nbformat
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(path, as_version=4)
+    NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    nb.metadata.pop("widgets", None)  # widget views stay; their state (with images) is not stored
+    nbformat.write(nb, path)
+
+
+def write_report(executed: list[Path], report_dir: Path, timings: dict) -> Path:
+    """One HTML page per executed notebook (code hidden) and an index linking them."""
+    import nbformat
+    from nbconvert import HTMLExporter
+
+    report_dir.mkdir(parents=True, exist_ok=True)
+    exporter = HTMLExporter(exclude_input=True, exclude_input_prompt=True, exclude_output_prompt=True)
+    rows = []
+    for path in executed:
+        nb = nbformat.read(path, as_version=4)
+        nb.metadata.pop("widgets", None)
+        body, _ = exporter.from_notebook_node(nb)
+        (report_dir / f"{path.stem}.html").write_text(body, encoding="utf-8")
+        title = next((c.source.splitlines()[0].lstrip("# ") for c in nb.cells
+                      if c.cell_type == "markdown" and c.source), path.stem)
+        rows.append(f'<li><a href="{path.stem}.html">{title}</a> ({timings.get(path.name, 0):.0f} s)</li>')
+    index = report_dir / "index.html"
+    index.write_text("<html><head><meta charset='utf-8'><title>tetherlib report</title></head><body>"
+                     "<h1>tetherlib: reproduction of Fujii et al.</h1><p>Figures: <a href='../figures/'>"
+                     "figures/</a></p><ol>" + "".join(rows) + "</ol></body></html>", encoding="utf-8")
+    return index
+
+
+def run(args) -> int:
+    from tqdm.auto import tqdm
+
+    try:
+        paths = select(Path(args.notebooks), args.only)
+    except ValueError as err:
+        print(f"tetherlib reproduce: error: {err}", file=sys.stderr)
+        return 2
+    if not paths:
+        print("tetherlib reproduce: error: no notebooks selected", file=sys.stderr)
+        return 2
+    out = Path(args.out).resolve()
+    fig_dir, nb_dir = out / "figures", out / "notebooks"
+    overrides = {name: parse_value(value) for name, value in args.parameter}
+    if args.dry_run:
+        for path in paths:
+            print(f"{path.name}: {plan(path, overrides, fig_dir)}")
+        return 0
+    if args.inplace:
+        for path in tqdm(paths, desc="notebooks", unit="nb"):
+            t0 = time.perf_counter()
+            execute_inplace(path, args.timeout)
+            print(f"{path.name}: {time.perf_counter() - t0:.1f} s", flush=True)
+        return 0
+
+    import papermill
+
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    nb_dir.mkdir(parents=True, exist_ok=True)
+    timings, failed, executed = {}, [], []
+    bar = tqdm(paths, desc="notebooks", unit="nb")
+    for path in bar:
+        bar.set_postfix_str(path.name)
+        params = plan(path, overrides, fig_dir)
+        target = nb_dir / path.name
+        t0 = time.perf_counter()
+        try:
+            papermill.execute_notebook(str(path), str(target), parameters=params, cwd=str(path.parent),
+                                       kernel_name="python3", progress_bar=False,
+                                       execution_timeout=args.timeout)
+        except Exception as err:  # noqa: BLE001 -- papermill raises its own types; keep going
+            failed.append(path.name)
+            tqdm.write(f"{path.name}: FAILED: {type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}")
+        timings[path.name] = time.perf_counter() - t0
+        if target.exists():
+            executed.append(target)
+        for png in _pngs_named(path, params, path.parent):
+            if png.exists() and png.parent != fig_dir:
+                shutil.copy2(png, fig_dir / png.name)
+    (out / "timings.json").write_text(json.dumps(timings, indent=1))
+    for name, secs in timings.items():
+        print(f"{name:40s} {secs:6.1f} s{'  FAILED' if name in failed else ''}")
+    if not args.no_report and executed:
+        print("report:", write_report(executed, out / "report", timings))
+    print(f"figures: {fig_dir} ({len(list(fig_dir.glob('*.png')))} PNG files)")
+    if failed:
+        print(f"tetherlib reproduce: {len(failed)} notebook(s) failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
