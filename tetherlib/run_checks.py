@@ -16,18 +16,20 @@ def tolerance_study(params: TetherParams, S0: float, rtols=(1e-6, 1e-8, 1e-10, 1
 
     ``atol`` is set to 100 m * rtol (positions are hundreds of metres). Returns a structured
     array with fields rtol, end, arrival_time (s; NaN if none), n_crossings, energy_drift,
-    max_residual (m), steps, wall_time (s).
+    max_residual (m), steps, wall_time (s), t_100m (s: when |s - s_n| first reached 100 m,
+    an early-phase marker before the tether folds).
     """
     from .simulate import simulate
+    from .studies import escape_check
 
     dt = [("rtol", "f8"), ("end", "U12"), ("arrival_time", "f8"), ("n_crossings", "i8"),
-          ("energy_drift", "f8"), ("max_residual", "f8"), ("steps", "i8"), ("wall_time", "f8")]
+          ("energy_drift", "f8"), ("max_residual", "f8"), ("steps", "i8"), ("wall_time", "f8"), ("t_100m", "f8")]
     rows = []
     for rtol in rtols:
         r = simulate(params, S0, t_end=t_end, dt_out=50.0, rtol=rtol, atol=100.0 * rtol)
         rows.append((rtol, r.end, math.nan if r.arrival_time is None else r.arrival_time,
                      r.n_crossings, r.energy_drift, r.max_residual, r.stats["steps"],
-                     r.stats["wall_time"]))
+                     r.stats["wall_time"], escape_check(r, (100.0,))["t_sim"][0]))
     return np.array(rows, dtype=dt)
 
 
@@ -165,3 +167,54 @@ def arrival_slope(S0: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Centred finite-difference d t_arrival / d S0 (s per m) on a sorted S0 grid."""
     S0 = np.asarray(S0, dtype=float)
     return np.gradient(np.asarray(t, dtype=float), S0)
+
+
+def eq12_check(result, index: int | None = None) -> dict:
+    """The paper's Eq. 12 as printed against the full KKT solve (Eq. 11) on one stored state.
+
+    As printed, the projector {I - M^-1 Phi_q^T (Phi_q M^-1 Phi_q^T)^-1 Phi_q} multiplies
+    nothing; read literally only the gamma term is left. Returns the relative error
+    (max-norm) of that literal reading and of the corrected form (projector times M^-1 Q).
+    """
+    from .dense import applied_forces, constraint_jacobian, gamma
+    from .initial import GRAVITY_CODES, system_arrays
+
+    p = result.params
+    i = result.t.size // 2 if index is None else int(index)
+    m, _ = system_arrays(p, with_crawler=result.S0 is not None)
+    M = m.size
+    pos, vel, k = result.Y[i, :M], result.Y[i, M:], int(result.k[i])
+    Q = applied_forces(pos, vel, m, p.mean_motion, p.mu, p.orbit_radius,
+                       GRAVITY_CODES[p.gravity]).ravel()
+    q, qd = pos.ravel(), vel.ravel()
+    P = constraint_jacobian(q, p.n_particles, k, p.string_length)
+    g = gamma(q, qd, p.n_particles, k, p.string_length)
+    Minv = np.diag(np.repeat(1.0 / m, 2))
+    A = P @ Minv @ P.T
+    nq, nc = q.size, P.shape[0]
+    kkt = np.zeros((nq + nc, nq + nc))
+    kkt[:nq, :nq] = np.diag(np.repeat(m, 2))
+    kkt[:nq, nq:] = -P.T
+    kkt[nq:, :nq] = P
+    a_kkt = np.linalg.solve(kkt, np.concatenate([Q, g]))[:nq]
+    gterm = Minv @ P.T @ np.linalg.solve(A, g)
+    literal = gterm
+    corrected = (np.eye(nq) - Minv @ P.T @ np.linalg.solve(A, P)) @ (Minv @ Q) + gterm
+    scale = float(np.max(np.abs(a_kkt)))
+    return {"t": float(result.t[i]),
+            "literal_rel_error": float(np.max(np.abs(literal - a_kkt)) / scale),
+            "corrected_rel_error": float(np.max(np.abs(corrected - a_kkt)) / scale)}
+
+
+def simulate_or_partial(params: TetherParams, S0, **kwargs):
+    """``simulate``, but a numerical failure returns (partial result, message) instead of raising.
+
+    Returns (result, error) with error "" when the run succeeded.
+    """
+    from .result import SimulationError
+    from .simulate import simulate
+
+    try:
+        return simulate(params, S0, **kwargs), ""
+    except SimulationError as err:
+        return err.result, str(err).split(";")[0]

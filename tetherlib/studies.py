@@ -76,6 +76,15 @@ def libration_run(params: TetherParams, theta0: float = 0.02, t_end: float = 200
     return t, ang
 
 
+def libration_frequency(params: TetherParams, theta0: float = 0.0) -> float:
+    """Libration frequency of a rigid straight tether, rad/s: sqrt(3) n (1 - theta0^2 / 4).
+
+    theta'' = -(3/2) n^2 sin(2 theta) is a pendulum in 2 theta; the factor is its
+    first-order amplitude correction (relative error O(theta0^4)).
+    """
+    return SQRT3 * params.mean_motion * (1.0 - float(theta0) ** 2 / 4.0)
+
+
 def oscillation_frequency(t: np.ndarray, x: np.ndarray) -> float:
     """Angular frequency (rad/s) from the mean spacing of the upward zero crossings of x(t)."""
     x = np.asarray(x) - np.mean(x)
@@ -140,6 +149,41 @@ def escape_sensitivity(params: TetherParams, S0) -> np.ndarray:
     d = np.abs(S0 - sn)
     r = D / d
     return (r / d) / np.sqrt(r * r - 1.0) / (SQRT3 * params.mean_motion)
+
+
+def escape_check(result, levels=(1.0, 10.0, 100.0)) -> np.ndarray:
+    """When |s - s_n| first reached each level (m): simulated and cosh-law times, s.
+
+    Returns a structured array: level, t_sim (NaN if never), t_law.
+    """
+    p = result.params
+    d = np.abs(result.s - p.neutral_point)
+    d0 = abs(float(result.S0) - p.neutral_point)
+    rows = []
+    for lv in levels:
+        i = int(np.argmax(d >= lv)) if np.any(d >= lv) else -1
+        if i > 0:
+            t_sim = result.t[i - 1] + (lv - d[i - 1]) * (result.t[i] - result.t[i - 1]) / (d[i] - d[i - 1])
+        else:
+            t_sim = math.nan
+        t_law = math.acosh(lv / d0) / (SQRT3 * p.mean_motion) if lv > d0 else 0.0
+        rows.append((lv, t_sim, t_law))
+    return np.array(rows, dtype=[("level", "f8"), ("t_sim", "f8"), ("t_law", "f8")])
+
+
+def exact_gravity_neutral_shift(params: TetherParams, h: float = 0.01) -> float:
+    """Shift (m, toward the subsatellite) of the point of zero initial along-tether acceleration.
+
+    From the straight initial state with ``params.gravity`` (the shift is 0 for "linear"),
+    by a secant through S0 = s_n and s_n + h.
+    """
+    from .initial import along_string_accel, starting_string, straight_state
+
+    sn = params.neutral_point
+    k = min(int((sn + 0.5 * h) // params.string_length) + 1, params.n_particles - 1)
+    a0 = along_string_accel(params, straight_state(params, sn), k)
+    a1 = along_string_accel(params, straight_state(params, sn + h), k)
+    return float(-a0 * h / (a1 - a0))
 
 
 def rigid_rod_transit(params: TetherParams, S0: float, t_end: float = 20000.0,

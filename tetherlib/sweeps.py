@@ -191,6 +191,11 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
     if out is not None:
         out = Path(out)
         out.parent.mkdir(parents=True, exist_ok=True)
+        if resume and out.exists() and out.stat().st_size:
+            with open(out, "rb+") as fh:  # end a line torn by an interruption
+                fh.seek(-1, os.SEEK_END)
+                if fh.read(1) != b"\n":
+                    fh.write(b"\n")
         if resume:
             for rec in read_records(out):
                 if retry_failed and rec.get("error"):
@@ -296,6 +301,11 @@ def run(args) -> int:
     except ValueError as err:
         print(f"tetherlib sweep: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        kept = len(read_records(args.out))
+        print(f"tetherlib sweep: interrupted; {kept} finished cases kept in {args.out}; "
+              "run the same command again to resume", file=sys.stderr)
+        return 130
     for r in table:
         print(f"N={r['n_particles']:4d} {r['lumping']:8s} {r['crossing']:8s} {r['gravity']:6s} "
               f"S0={r['S0']:9.3f} -> {r['end']:12s} t={r['t_final']:9.1f} s "

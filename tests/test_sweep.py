@@ -1,0 +1,111 @@
+"""Sweeps: process pool, dask LocalCluster, resume after interruption, bad input."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from tetherlib.sweeps import case_id, grid, normalise_case, read_records, sweep
+
+CASES = grid(n_particles=[6], S0=[590.0, 610.0], t_end=20000.0)
+
+
+def _check_physics(table):
+    # the crawler leaves toward the end body on its side of the neutral point (604.17 m)
+    assert list(table["end"]) == ["mother", "subsatellite"]
+    assert np.all(table["energy_drift"] < 1e-7)
+    assert np.all(table["error"] == "")
+
+
+def test_process_pool(tmp_path):
+    out = tmp_path / "s.jsonl"
+    table = sweep(CASES, out=out, progress=False)
+    _check_physics(table)
+    assert len(read_records(out)) == 2
+
+
+def test_same_as_serial(tmp_path):
+    a = sweep(CASES, out=None, executor="serial", progress=False)
+    b = sweep(CASES, out=tmp_path / "b.jsonl", progress=False)
+    assert np.array_equal(a["arrival_time"], b["arrival_time"])
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, memory_limit="1GiB") as cluster, \
+            distributed.Client(cluster) as client:
+        table = sweep(CASES, out=tmp_path / "d.jsonl", executor=client, progress=False)
+    _check_physics(table)
+
+
+def test_resume_skips_finished(tmp_path):
+    out = tmp_path / "r.jsonl"
+    sweep(CASES[:1], out=out, progress=False)
+    first = read_records(out)[0]
+    with open(out, "a") as fh:
+        fh.write('{"case_id": "torn')  # a write cut by an interruption
+    table = sweep(CASES, out=out, progress=False)
+    recs = read_records(out)
+    assert len(recs) == 2  # one old, one new; the torn line is ignored
+    assert recs[0]["wall_time"] == first["wall_time"]  # not recomputed
+    _check_physics(table)
+
+
+def test_interrupted_cli_resumes(tmp_path):
+    out = tmp_path / "cli.jsonl"
+    cmd = [sys.executable, "-m", "tetherlib", "sweep", "--s0", "560:640:9", "--particles", "6,21",
+           "--workers", "1", "--out", str(out), "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(read_records(out)) < 2:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.wait(timeout=60)
+    kept = {r["case_id"]: r["wall_time"] for r in read_records(out)}
+    assert 2 <= len(kept) < 18
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    recs = read_records(out)
+    assert len({r["case_id"] for r in recs}) == 18
+    for r in recs:
+        if r["case_id"] in kept:
+            assert r["wall_time"] == kept[r["case_id"]]
+    assert len(recs) == 18  # finished cases were not run twice
+
+
+@pytest.mark.parametrize("bad, word", [
+    ({"n_particles": 1}, "n_particles"), ({"S0": 2000.0}, "S0"), ({"speed": 1.0}, "speed"),
+    ({"lumping": "odd"}, "lumping"), ({"t_end": -1.0}, "t_end"), ("nope", "case")])
+def test_bad_case(bad, word, tmp_path):
+    with pytest.raises(ValueError, match=word):
+        sweep([bad], out=tmp_path / "x.jsonl", progress=False)
+    assert not (tmp_path / "x.jsonl").exists() or read_records(tmp_path / "x.jsonl") == []
+
+
+def test_bad_arguments(tmp_path):
+    with pytest.raises(ValueError, match="cases"):
+        sweep([], out=None)
+    with pytest.raises(ValueError, match="max_workers"):
+        sweep(CASES, out=None, max_workers=0)
+    with pytest.raises(ValueError, match="executor"):
+        sweep(CASES, out=None, executor=object())
+
+
+def test_case_id_stable():
+    a = normalise_case({"S0": 600.0})
+    b = normalise_case({"S0": 600, "n_particles": 101})
+    assert case_id(a) == case_id(b)
+    assert case_id(a) != case_id(normalise_case({"S0": 600.5}))
+    json.dumps(a)
+
+
+def test_cli_bad_input():
+    r = subprocess.run([sys.executable, "-m", "tetherlib", "sweep", "--s0", "abc", "--out", "/dev/null"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "--s0" in r.stderr
