@@ -3,7 +3,7 @@
 #   make test        set up .venv (if missing), run the unit tests and nbval over notebooks/
 PY := .venv/bin/python
 PYTEST_ARGS := tests notebooks --nbval-lax --nbval-current-env \
-	--sanitize-with notebooks/nbval_sanitize.cfg -n 2 --dist loadfile
+	--nbval-sanitize-with notebooks/nbval_sanitize.cfg -n 2 --dist loadfile
 
 .PHONY: reproduce test notebooks venv
 
