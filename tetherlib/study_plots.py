@@ -148,11 +148,12 @@ def plot_tension_map(result, ax=None):
     fig, ax = _axes(ax)
     T = result.tension
     s = (np.arange(T.shape[1]) + 0.5) * result.params.string_length
-    lim = float(np.abs(T).max()) or 1.0
-    norm = TwoSlopeNorm(0.0, -max(-T.min(), 1e-6 * lim), lim)
+    # colour range from the 99.5th percentile: a few spikes at crossings would wash out the rest
+    lim = float(np.percentile(np.abs(T), 99.5)) or 1.0
+    norm = TwoSlopeNorm(0.0, -lim, lim)
     keep = ~result.is_event
-    mesh = ax.pcolormesh(result.t[keep], s, T[keep].T, cmap="RdBu_r", norm=norm, shading="nearest",
-                         rasterized=True)
+    mesh = ax.pcolormesh(result.t[keep], s, np.clip(T[keep].T, -lim, lim), cmap="RdBu_r", norm=norm,
+                         shading="nearest", rasterized=True)
     if T.min() < 0.0:
         ax.contour(result.t[keep], s, T[keep].T, levels=[0.0], colors="k", linewidths=0.6)
     ax.plot(result.t, result.s, color="y", lw=0.8, label="crawler")
@@ -160,7 +161,7 @@ def plot_tension_map(result, ax=None):
     ax.set_xlabel("t [s]")
     ax.set_ylabel("arc length from the mother [m]")
     ax.legend(fontsize=7, loc="lower left")
-    fig.colorbar(mesh, ax=ax, label="tension [N] (blue: pushing)")
+    fig.colorbar(mesh, ax=ax, label="tension [N], clipped (blue: pushing)")
     return fig
 
 
