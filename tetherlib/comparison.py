@@ -22,7 +22,7 @@ PAPER = {
     "fig4": {"S0": 650.0, "N": 101, "crawler": "moves toward the Earth ('free fall')",
              "crawler_x": "opposite to Fig. 2", "ends_x": "opposite to Fig. 2", "end": "subsatellite",
              "arrival": None},
-    "fig6": {"S0": 600.0, "N": 6, "crawler": "'a significant difference' from the 101-mass Fig. 3",
+    "fig6": {"S0": 600.0, "N": 6, "crawler": "- (only: 'a significant difference' from Fig. 3)",
              "end": None, "arrival": None},
 }
 
