@@ -109,3 +109,14 @@ def test_cli_bad_input():
     r = subprocess.run([sys.executable, "-m", "tetherlib", "sweep", "--s0", "abc", "--out", "/dev/null"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "--s0" in r.stderr
+
+
+def test_package_level_sweep_callable():
+    # the issue asks for tetherlib.sweep(...); the CLI's import of the module must not break it
+    import tetherlib
+    import tetherlib.cli
+    import tetherlib.sweep  # noqa: F401
+
+    tetherlib.cli.build_parser()
+    table = tetherlib.sweep(CASES[:1], out=None, executor="serial", progress=False)
+    assert table["end"][0] == "mother"

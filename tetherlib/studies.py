@@ -127,14 +127,15 @@ def escape_law(params: TetherParams, S0: float, t) -> np.ndarray:
     return sn + (float(S0) - sn) * np.cosh(SQRT3 * params.mean_motion * np.asarray(t, dtype=float))
 
 
-def escape_arrival_time(params: TetherParams, S0) -> np.ndarray:
-    """Rigid radial tether: time to reach an end body, arccosh(D/|S0 - s_n|)/(sqrt(3) n), s.
+def escape_arrival_time(params: TetherParams, S0, margin: float = 0.0) -> np.ndarray:
+    """Rigid radial tether: time to come within ``margin`` (m) of an end body, s.
 
-    Infinite at the neutral point. Accepts an array of S0.
+    arccosh(D/|S0 - s_n|)/(sqrt(3) n) with D = s_n - margin toward the mother and
+    L - s_n - margin toward the subsatellite; infinite at the neutral point. Accepts an array of S0.
     """
     S0 = np.atleast_1d(np.asarray(S0, dtype=float))
     sn = params.neutral_point
-    D = np.where(S0 < sn, sn, params.length - sn)
+    D = np.where(S0 < sn, sn, params.length - sn) - float(margin)
     d = np.abs(S0 - sn)
     with np.errstate(divide="ignore"):
         t = np.arccosh(np.maximum(D / d, 1.0)) / (SQRT3 * params.mean_motion)

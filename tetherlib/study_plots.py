@@ -73,6 +73,8 @@ def plot_crossing_maps(results: dict, axes=None):
             axes[0].plot(c["t"], np.cumsum(c["d_kinetic_energy"]) / r.energy_scale, ".-", lw=1, label=label)
             axes[1].plot(c["t"], np.degrees(np.abs(c["bend_angle"])), ".", ms=3, label=label)
         axes[2].plot(r.t, r.s, lw=1, label=f"{label}: {r.end} {r.t_final:.0f} s")
+    # symlog: round-off (elastic, ~1e-12) and blow-up (paper map) on one axis
+    axes[0].set_yscale("symlog", linthresh=1e-10)
     axes[0].set_ylabel("cumulative ΔE at joints / (M n² L²)")
     axes[1].set_ylabel("|bend angle| at the joint [deg]")
     axes[2].set_ylabel("crawler arc length s [m]")
@@ -129,8 +131,10 @@ def plot_transit_sweep(table: np.ndarray, closed_form: dict | None = None, paper
             sel = sub["end"] == end
             ax.plot(sub["S0"][sel], sub["arrival_time"][sel], mk, ms=3, color=f"C{i}",
                     label=f"N = {N} (to {end})")
-    for j, (label, (s, t)) in enumerate((closed_form or {}).items()):
-        ax.plot(s, t, "-", color="k", lw=1, alpha=0.4 + 0.3 * j, label=label)
+    curves = closed_form or {}
+    for j, (label, (s, t)) in enumerate(curves.items()):
+        shade = 0.3 + 0.6 * j / max(1, len(curves) - 1)
+        ax.plot(s, t, "-", color="k", lw=1, alpha=shade, label=label)
     for label, sn in (neutral or {}).items():
         ax.axvline(sn, color="grey", lw=0.8, ls=":")
     if paper_time is not None:

@@ -31,7 +31,7 @@ RUN_FIELDS = {"S0": None, "t_end": 20000.0, "dt_out": 50.0, "rtol": 1e-11, "atol
 OUTPUT_COLUMNS = [
     ("end", "U12"), ("arrival_time", "f8"), ("t_final", "f8"), ("n_crossings", "i8"),
     ("energy_drift", "f8"), ("angular_momentum_drift", "f8"), ("max_residual", "f8"),
-    ("min_tension", "f8"), ("neutral_point", "f8"), ("wall_time", "f8"), ("error", "U200"),
+    ("min_tension", "f8"), ("neutral_point", "f8"), ("t_within_100m", "f8"), ("wall_time", "f8"), ("error", "U200"),
 ]
 _DEFAULTS = TetherParams().as_dict()
 
@@ -96,6 +96,7 @@ def run_case(case: dict) -> dict:
     rec["neutral_point"] = params.neutral_point
     if res is None:
         rec.update(end="failed", arrival_time=math.nan, t_final=math.nan, n_crossings=-1,
+                   t_within_100m=math.nan,
                    energy_drift=math.nan, angular_momentum_drift=math.nan,
                    max_residual=math.nan, min_tension=math.nan)
         return rec
@@ -105,6 +106,13 @@ def run_case(case: dict) -> dict:
                energy_drift=float(res.energy_drift),
                angular_momentum_drift=float(res.angular_momentum_drift),
                max_residual=float(res.max_residual), min_tension=float(res.min_tension))
+    # first time within 100 m of the end body the crawler heads for: well-conditioned where the
+    # arrival itself is not (the late phase near an end body is chaotic)
+    rec["t_within_100m"] = math.nan
+    if case["S0"] is not None:
+        toward_mother = res.end == "mother" or (res.end != "subsatellite" and case["S0"] < params.neutral_point)
+        t100 = res.time_to_reach(100.0 if toward_mother else params.length - 100.0)
+        rec["t_within_100m"] = math.nan if t100 is None else float(t100)
     return rec
 
 
