@@ -53,12 +53,10 @@ def x_stretch(results: SimulationResult | Mapping[str, SimulationResult], target
     if not target > 0:
         raise ValueError(f"target={target!r} must be > 0")
     runs = list(results.values()) if isinstance(results, Mapping) else [results]
-    pts = [r.orbiting.reshape(-1, 2) if bodies is None else
-           np.concatenate([r.body(b) for b in bodies]) for r in runs]
-    xs = np.concatenate([p[:, 0] for p in pts])
-    zs = np.concatenate([p[:, 1] for p in pts])
-    width = max(float(np.ptp(xs)), 1e-9)
-    return min(_nice_floor(max(target * float(np.ptp(zs)) / width, 1.0)), 1e4)
+    pts = np.concatenate([r.orbiting.reshape(-1, 2) if bodies is None else
+                          np.concatenate([r.body(b) for b in bodies]) for r in runs])
+    width = max(float(np.ptp(pts[:, 0])), 1e-9)
+    return min(_nice_floor(max(target * float(np.ptp(pts[:, 1])) / width, 1.0)), 1e4)
 
 
 def x_label(stretch: float) -> str:
@@ -70,15 +68,12 @@ def _frame_axes(ax, stretch: float) -> None:
     ax.set_aspect(1.0 / stretch, adjustable="box")
     if not ax.yaxis_inverted():
         ax.invert_yaxis()  # z toward the Earth drawn downward: mother on top
-    ax.set_xlabel(x_label(stretch))
-    ax.set_ylabel("z (m), toward Earth")
+    ax.set(xlabel=x_label(stretch), ylabel="z (m), toward Earth")
     ax.grid(True, lw=0.3, alpha=0.5)
 
 
 def _new_axes(ax, figsize=(6.4, 5.6)):
-    if ax is None:
-        fig, ax = plt.subplots(figsize=figsize, layout="constrained")
-    return ax.figure, ax
+    return (plt.subplots(figsize=figsize, layout="constrained") if ax is None else (ax.figure, ax))
 
 
 def snapshot_indices(result: SimulationResult, n_frames: int) -> np.ndarray:
@@ -114,17 +109,13 @@ def stroboscopic(result: SimulationResult, n_frames: int = 9, stretch: float | N
 
     Returns
     -------
-    Figure
-        Tether lines have gid ``tether-<sample index>``, crawler markers ``crawler-<index>``.
+    Figure (tether lines have gid ``tether-<sample index>``, crawler markers ``crawler-<index>``)
     """
     fig, ax = _new_axes(ax)
     stretch = x_stretch(result) if stretch is None else float(stretch)
-    N = result.params.n_particles
-    orb = result.orbiting
-    idx = snapshot_indices(result, n_frames)
-    norm = Normalize(0.0, max(result.t_final, 1e-9))
-    cm = plt.get_cmap(cmap)
-    for i in idx:
+    N, orb = result.params.n_particles, result.orbiting
+    norm, cm = Normalize(0.0, max(result.t_final, 1e-9)), plt.get_cmap(cmap)
+    for i in snapshot_indices(result, n_frames):
         c = cm(norm(result.t[i]))
         ax.plot(orb[i, :N, 0], orb[i, :N, 1], "-", color=c, lw=1.0, gid=f"tether-{i}")
         ax.plot(orb[i, [0, N - 1], 0], orb[i, [0, N - 1], 1], "s", color=c, ms=4)
@@ -154,8 +145,7 @@ def trajectories(result: SimulationResult, stretch: float | None = None, marks=N
 
     Returns
     -------
-    Figure
-        Track lines have gid ``track-<body>``; time-mark dots ``marks-<body>``.
+    Figure (track lines have gid ``track-<body>``, time-mark dots ``marks-<body>``)
     """
     fig, ax = _new_axes(ax)
     stretch = x_stretch(result, bodies=bodies) if stretch is None else float(stretch)
@@ -172,12 +162,11 @@ def trajectories(result: SimulationResult, stretch: float | None = None, marks=N
             for i, tm in zip(im, marks):
                 # label a mark only when the crawler has moved visibly since the last label
                 if last is None or abs(xz[i, 1] - xz[last, 1]) > 0.03 * np.ptp(xz[:, 1]) + 1e-9:
-                    ax.annotate(f"{tm:.0f} s", xz[i], xytext=(4, -2), textcoords="offset points",
-                                fontsize=7)
+                    ax.annotate(f"{tm:.0f} s", xz[i], xytext=(4, -2), textcoords="offset points", fontsize=7)
                     last = i
     _frame_axes(ax, stretch)
-    ax.legend(fontsize=8, loc="best", title="dots every "
-              f"{(marks[1] - marks[0]) if marks.size > 1 else 0:.0f} s, x: end", title_fontsize=7)
+    step = marks[1] - marks[0] if marks.size > 1 else 0.0
+    ax.legend(fontsize=8, title=f"dots every {step:.0f} s, x: end", title_fontsize=7)
     ax.set_title(f"Trajectories, N = {result.params.n_particles}, S0 = {result.S0} m, "
                  f"0 to {result.t_final:.0f} s ({result.end})", fontsize=9)
     return fig
@@ -204,9 +193,8 @@ def compare_trajectories(results: Mapping[str, SimulationResult], stretch: float
     if not results:
         raise ValueError("results={} is empty; give at least one labelled SimulationResult")
     if axes is None:
-        fig, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 5.6), sharex=True,
-                                 sharey=True, layout="constrained", squeeze=False)
-        axes = axes[0]
+        axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 5.6), sharex=True, sharey=True,
+                            layout="constrained", squeeze=False)[1][0]
     stretch = x_stretch(results, bodies=BODIES) if stretch is None else float(stretch)
     if marks is None:
         marks = time_marks(max(r.t_final for r in results.values()))
@@ -226,8 +214,7 @@ def arc_length(results: SimulationResult | Mapping[str, SimulationResult], ax=No
 
     Returns
     -------
-    Figure
-        Curves have gid ``s-<label>``.
+    Figure (curves have gid ``s-<label>``)
     """
     fig, ax = _new_axes(ax, figsize=(6.4, 3.6))
     runs = results if isinstance(results, Mapping) else {f"N = {results.params.n_particles}": results}
@@ -237,8 +224,7 @@ def arc_length(results: SimulationResult | Mapping[str, SimulationResult], ax=No
         ax.axhline(r.neutral_point, ls="--", lw=0.8, color=line.get_color())
     L = next(iter(runs.values())).params.length
     ax.set_ylim(L * 1.02, -L * 0.02)  # mother (s = 0) on top, like the pictures
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("s (m) from the mother")
+    ax.set(xlabel="t (s)", ylabel="s (m) from the mother")
     ax.legend(fontsize=8, title="dashed: neutral point", title_fontsize=7)
     ax.grid(True, lw=0.3, alpha=0.5)
     return fig
@@ -246,8 +232,7 @@ def arc_length(results: SimulationResult | Mapping[str, SimulationResult], ax=No
 
 def overview(result: SimulationResult, n_frames: int = 9, stretch: float | None = None) -> Figure:
     """Stroboscopic picture, trajectories and s(t) of one run in one figure (the explorer's view)."""
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5), layout="constrained",
-                             gridspec_kw={"width_ratios": [1.1, 1, 1.1]})
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5), layout="constrained", width_ratios=[1.1, 1, 1.1])
     stroboscopic(result, n_frames=n_frames, stretch=stretch, ax=axes[0])
     trajectories(result, stretch=stretch, ax=axes[1])
     arc_length(result, ax=axes[2])
@@ -255,8 +240,7 @@ def overview(result: SimulationResult, n_frames: int = 9, stretch: float | None 
 
 
 #: figure kinds by name, for the widgets
-PLOTTERS = {"stroboscopic": stroboscopic, "trajectories": trajectories, "arc_length": arc_length,
-            "overview": overview}
+PLOTTERS = {f.__name__: f for f in (stroboscopic, trajectories, arc_length, overview)}
 
 
 def save_figure(fig: Figure, path, dpi: int = 100) -> Path:
@@ -275,14 +259,11 @@ def write_animation(result: SimulationResult, path, n_frames: int = 60, fps: int
     ----------
     result : SimulationResult
     path : str or Path
-        Output file, ``.gif``.
-    n_frames : int
-        Frames, evenly spaced from 0 to the final time (>= 2).
-    fps : int
-        Frames per second.
+        Output ``.gif`` file.
+    n_frames, fps, dpi : int
+        Frames (>= 2, evenly spaced from 0 to the final time), frames per second, resolution.
     stretch : float or None
         x stretch factor (None: :func:`x_stretch`).
-    dpi : int
 
     Returns
     -------
