@@ -85,3 +85,29 @@ def test_bad_inputs():
         st.rigid_rod_transit(tl.MAST_6, 600.0, t_end=-1.0)
     with pytest.raises(ValueError, match="zero crossings"):
         st.oscillation_frequency(np.arange(3.0), np.ones(3))
+
+
+def test_study_plots_return_figures_and_keep_rcparams():
+    import matplotlib
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    from tetherlib import study_plots as sp
+    from tetherlib.sweeps import sweep
+
+    before = dict(matplotlib.rcParams)
+    r = tl.simulate(tl.MAST_6, 600.0)
+    tab = rc.tolerance_study(tl.MAST_6, 600.0, (1e-8, 1e-10))
+    table = sweep([{"n_particles": 6, "S0": 590.0}, {"n_particles": 6, "S0": 610.0, "lumping": "conserve"}],
+                  out=None, executor="serial", progress=False)
+    t, ang = st.libration_run(tl.MAST_6.with_(gravity="linear"), 0.02, 8000.0)
+    figs = [sp.plot_invariant_drifts({"a": r}), sp.plot_libration(t, ang, 1.0, 1.0), sp.plot_tolerance(tab),
+            sp.plot_crossing_maps({"a": r}), sp.plot_trajectories({"a": r}),
+            sp.plot_convergence(rc.convergence_table(table)),
+            sp.plot_transit_sweep(table, {"c": (np.array([590.0]), np.array([1.0]))}, paper_time=4816.0),
+            sp.plot_tension_map(r), sp.plot_escape({"a": r}, {"law": (r.t, r.s)})]
+    assert all(isinstance(f, Figure) for f in figs)
+    fig, ax = plt.subplots()
+    assert sp.plot_trajectories({"a": r}, ax=ax) is fig
+    assert dict(matplotlib.rcParams) == before
+    plt.close("all")
