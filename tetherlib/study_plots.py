@@ -116,6 +116,8 @@ def plot_transit_sweep(table: np.ndarray, closed_form: dict | None = None, paper
                        neutral: dict | None = None, ax=None):
     """Arrival time against S0, one series per N, with the rigid-tether closed form.
 
+    Filled markers: arrival at the end body; crosses: first time within 100 m of it.
+
     Parameters
     ----------
     table : structured array from ``tetherlib.sweep``
@@ -130,7 +132,10 @@ def plot_transit_sweep(table: np.ndarray, closed_form: dict | None = None, paper
         for end, mk in (("mother", "o"), ("subsatellite", "s")):
             sel = sub["end"] == end
             ax.plot(sub["S0"][sel], sub["arrival_time"][sel], mk, ms=3, color=f"C{i}",
-                    label=f"N = {N} (to {end})")
+                    label=f"N = {N}, arrival ({end})")
+        if "t_within_100m" in (table.dtype.names or ()):
+            ax.plot(sub["S0"], sub["t_within_100m"], "x", ms=3, color=f"C{i}",
+                    label=f"N = {N}, within 100 m of it")
     curves = closed_form or {}
     for j, (label, (s, t)) in enumerate(curves.items()):
         shade = 0.3 + 0.6 * j / max(1, len(curves) - 1)
