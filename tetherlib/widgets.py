@@ -71,7 +71,6 @@ def explorer(controls: Mapping, compute: Callable, plot: Callable, run: bool = T
     """
     import ipywidgets as W
     import matplotlib.pyplot as plt
-    from IPython.display import display
 
     out = W.Output()
     status = W.HTML()
@@ -84,12 +83,14 @@ def explorer(controls: Mapping, compute: Callable, plot: Callable, run: bool = T
         state["result"] = result
         status.value = (f"<b>failed</b>: {error} (partial result drawn)" if error else
                         (result.summary().splitlines()[1] if result is not None else ""))
-        with out:
-            out.clear_output(wait=True)
-            if result is not None:
-                fig = plot(result)
-                display(fig)
-                plt.close(fig)
+        # set the Output widget's outputs directly rather than capturing with ``with out:``:
+        # capture routes messages through the front end (or nbclient), and headless runs
+        # (papermill, nbval) can then hang on a widget model that is not registered yet
+        out.outputs = ()
+        if result is not None:
+            fig = plot(result)
+            out.append_display_data(fig)
+            plt.close(fig)
 
     for w in controls.values():
         w.observe(redraw, names="value")
@@ -193,8 +194,6 @@ def full_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int | None 
         from .figures import write_animation
 
         if result is not None:
-            path = write_animation(result, animation_path)
-            with out:
-                print(f"animation written to {path}")
+            out.append_stdout(f"animation written to {write_animation(result, animation_path)}\n")
 
     return explorer(controls, compute, draw, run=run, extra_buttons=[("write animation", animate)])
