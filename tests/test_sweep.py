@@ -120,3 +120,14 @@ def test_package_level_sweep_callable():
     tetherlib.cli.build_parser()
     table = tetherlib.sweep(CASES[:1], out=None, executor="serial", progress=False)
     assert table["end"][0] == "mother"
+
+
+def test_stale_records_are_not_resumed(tmp_path):
+    out = tmp_path / "stale.jsonl"
+    sweep(CASES[:1], out=out, progress=False)
+    rec = read_records(out)[0]
+    rec["code"] = "other-source"
+    rec["arrival_time"] = 1.0  # a record from other code must not be trusted
+    out.write_text(json.dumps(rec) + "\n")
+    table = sweep(CASES[:1], out=out, progress=False)
+    assert table["arrival_time"][0] > 1000.0

@@ -12,7 +12,8 @@ def _axes(ax, ncols: int = 1, figsize=(6.4, 4.0)):
     import matplotlib.pyplot as plt
 
     if ax is None:
-        fig, ax = plt.subplots(1, ncols, figsize=figsize, layout="constrained")
+        # dpi on the figure (not rcParams) keeps the PNGs stored in notebooks small
+        fig, ax = plt.subplots(1, ncols, figsize=figsize, layout="constrained", dpi=80)
         return fig, ax
     first = ax[0] if isinstance(ax, (list, tuple, np.ndarray)) else ax
     return first.figure, ax
@@ -112,41 +113,40 @@ def plot_convergence(table: np.ndarray, value: str = "arrival_time", ax=None):
     return fig
 
 
-def plot_transit_sweep(table: np.ndarray, closed_form: dict | None = None, paper_time=None,
-                       neutral: dict | None = None, ax=None):
-    """Arrival time against S0, one series per N, with the rigid-tether closed form.
-
-    Filled markers: arrival at the end body; crosses: first time within 100 m of it.
+def plot_transit_sweep(table: np.ndarray, closed_form: dict | None = None,
+                       closed_form_near: dict | None = None, paper_time=None,
+                       neutral: dict | None = None, axes=None):
+    """Two panels against S0: arrival at an end body, and first time within 100 m of it.
 
     Parameters
     ----------
-    table : structured array from ``tetherlib.sweep``
-    closed_form : dict label -> (S0 array, t array), optional
+    table : structured array from ``tetherlib.sweep`` (with ``t_within_100m``)
+    closed_form, closed_form_near : dict label -> (S0 array, t array), optional
+        Closed-form curves (s) for the left (arrival) and right (within 100 m) panels.
     paper_time : float, optional
-        A reference time to mark (the paper's 4816 s).
+        A reference time to mark on both panels (the paper's 4816 s).
     neutral : dict label -> neutral point (m), optional
+    axes : two matplotlib Axes, optional
     """
-    fig, ax = _axes(ax)
-    for i, N in enumerate(np.unique(table["n_particles"])):
-        sub = np.sort(table[table["n_particles"] == N], order="S0")
-        for end, mk in (("mother", "o"), ("subsatellite", "s")):
-            sel = sub["end"] == end
-            ax.plot(sub["S0"][sel], sub["arrival_time"][sel], mk, ms=3, color=f"C{i}",
-                    label=f"N = {N}, arrival ({end})")
-        if "t_within_100m" in (table.dtype.names or ()):
-            ax.plot(sub["S0"], sub["t_within_100m"], "x", ms=3, color=f"C{i}",
-                    label=f"N = {N}, within 100 m of it")
-    curves = closed_form or {}
-    for j, (label, (s, t)) in enumerate(curves.items()):
-        shade = 0.3 + 0.6 * j / max(1, len(curves) - 1)
-        ax.plot(s, t, "-", color="k", lw=1, alpha=shade, label=label)
-    for label, sn in (neutral or {}).items():
-        ax.axvline(sn, color="grey", lw=0.8, ls=":")
-    if paper_time is not None:
-        ax.axhline(paper_time, color="r", lw=0.8, ls="--", label=f"paper {paper_time:.0f} s")
-    ax.set_xlabel("S0 [m from the mother]")
-    ax.set_ylabel("time to reach an end body [s]")
-    ax.legend(fontsize=6)
+    fig, axes = _axes(axes, 2, figsize=(11, 4.0))
+    Ns = np.unique(table["n_particles"])
+    for ax, col, curves, title in ((axes[0], "arrival_time", closed_form, "arrival at the end body"),
+                                   (axes[1], "t_within_100m", closed_form_near, "first within 100 m of it")):
+        for i, N in enumerate(Ns):
+            sub = np.sort(table[table["n_particles"] == N], order="S0")
+            ax.plot(sub["S0"], sub[col], "o", ms=2.5, color=f"C{i}", label=f"N = {N}")
+        curves = curves or {}
+        for j, (label, (s, t)) in enumerate(curves.items()):
+            shade = 0.3 + 0.6 * j / max(1, len(curves) - 1)
+            ax.plot(s, t, "-", color="k", lw=1, alpha=shade, label=label)
+        for label, sn in (neutral or {}).items():
+            ax.axvline(sn, color="grey", lw=0.6, ls=":")
+        if paper_time is not None:
+            ax.axhline(paper_time, color="r", lw=0.8, ls="--", label=f"paper {paper_time:.0f} s")
+        ax.set_xlabel("S0 [m from the mother]")
+        ax.set_ylabel("time [s]")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=6, ncol=2)
     return fig
 
 

@@ -68,6 +68,22 @@ def normalise_case(case) -> dict:
     return full
 
 
+#: modules whose source decides a simulation's numbers; a stored record from other code is stale
+_CORE_MODULES = ("params", "chain", "crossing", "integrator", "initial", "invariants", "result",
+                 "simulate", "events")
+
+
+def code_fingerprint() -> str:
+    """12-hex-digit hash of the simulator's source: records made by other code are not resumed."""
+    h = hashlib.sha1()
+    here = Path(__file__).resolve().parent
+    for name in _CORE_MODULES:
+        f = here / f"{name}.py"
+        if f.exists():
+            h.update(f.read_bytes())
+    return h.hexdigest()[:12]
+
+
 def case_id(case: dict) -> str:
     """Stable 16-hex-digit id of a (normalised) case: the same physics gives the same id."""
     text = json.dumps({k: case[k] for k in sorted(case)}, sort_keys=True, default=float)
@@ -81,6 +97,7 @@ def run_case(case: dict) -> dict:
 
     rec = dict(case)
     rec["case_id"] = case_id(case)
+    rec["code"] = code_fingerprint()
     params = TetherParams(**{k: case[k] for k in PARAM_FIELDS})
     t0 = time.perf_counter()
     res, err = None, ""
@@ -175,7 +192,8 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
     progress : bool
         Show a tqdm progress bar over cases.
     resume : bool
-        Skip cases whose id is already in ``out`` (a rerun after an interruption).
+        Skip cases whose id is already in ``out`` (a rerun after an interruption), if the
+        stored record was made by the same simulator source (``code_fingerprint``).
     retry_failed : bool
         With ``resume``, run again cases whose stored record has an error.
 
@@ -205,8 +223,9 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
                 if fh.read(1) != b"\n":
                     fh.write(b"\n")
         if resume:
+            code = code_fingerprint()
             for rec in read_records(out):
-                if retry_failed and rec.get("error"):
+                if (retry_failed and rec.get("error")) or rec.get("code") != code:
                     continue
                 done[rec["case_id"]] = rec
         elif out.exists():
