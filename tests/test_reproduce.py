@@ -87,3 +87,18 @@ def test_a_failing_notebook_gives_status_1(folder, tmp_path):
 
 def test_bad_folder_is_reported(tmp_path):
     assert main(["reproduce", "--notebooks", str(tmp_path / "missing"), "--dry-run"]) == 2
+
+
+@pytest.mark.parametrize("path", reproduce.select(reproduce.NOTEBOOKS), ids=lambda p: p.name)
+def test_notebooks_are_stored_with_small_outputs(path):
+    """nbval compares against the stored outputs, so they must be there; and they stay small."""
+    nb = nbformat.read(path, as_version=4)
+    assert nb.metadata["kernelspec"]["name"] == "python3"
+    checked = [c for c in nb.cells if c.cell_type == "code" and "nbval-check-output" in c.metadata.get("tags", [])]
+    assert checked, "no result cell is tagged nbval-check-output"
+    for cell in checked:
+        assert cell.outputs, f"result cell without stored output (run `make notebooks`): {cell.source[:60]!r}"
+    assert any("parameters" in c.metadata.get("tags", []) for c in nb.cells)
+    mimes = {m for c in nb.cells if c.cell_type == "code" for o in c.outputs for m in o.get("data", {})}
+    assert "image/gif" not in mimes and "video/mp4" not in mimes  # no animations in notebooks
+    assert path.stat().st_size < 1_500_000
