@@ -2,8 +2,8 @@
 #   make reproduce   set up .venv (if missing), run every notebook headless, write results/
 #   make test        set up .venv (if missing), run the unit tests and nbval over notebooks/
 PY := .venv/bin/python
-PYTEST_ARGS := tests notebooks --nbval-lax --nbval-current-env \
-	--nbval-sanitize-with notebooks/nbval_sanitize.cfg -n 2 --dist loadfile
+# nbval options and test paths are in pyproject.toml; xdist must keep a notebook on one worker
+PYTEST_ARGS := -n 2 --dist loadfile
 
 .PHONY: reproduce test notebooks venv
 

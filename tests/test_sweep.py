@@ -112,10 +112,9 @@ def test_cli_bad_input():
 
 
 def test_package_level_sweep_callable():
-    # the issue asks for tetherlib.sweep(...); the CLI's import of the module must not break it
+    # the issue asks for tetherlib.sweep(...); building the CLI (which imports sweep_cli) keeps it
     import tetherlib
     import tetherlib.cli
-    import tetherlib.sweep  # noqa: F401
 
     tetherlib.cli.build_parser()
     table = tetherlib.sweep(CASES[:1], out=None, executor="serial", progress=False)

@@ -6,6 +6,7 @@ The model is that of ``shared/MODEL.md``: N particles joined by massless rigid s
 from .params import MAST, MAST_6, TetherParams
 from .result import SimulationError, SimulationResult
 from .simulate import simulate
+from .sweeps import sweep
 
-__all__ = ["MAST", "MAST_6", "TetherParams", "SimulationError", "SimulationResult", "simulate"]
+__all__ = ["MAST", "MAST_6", "TetherParams", "SimulationError", "SimulationResult", "simulate", "sweep"]
 __version__ = "0.1.0"

@@ -12,11 +12,11 @@ import sys
 import time
 
 #: sub-commands provided by other modules: name -> (module, help). Each module has
-#: ``add_arguments(parser)`` and ``run(args) -> int``.
+#: ``add_arguments(parser)`` and ``run(args) -> int`` and is cheap to import.
 EXTERNAL = {
     "bench": ("tetherlib.bench", "measure right-hand-side and whole-run costs (issue: performance)"),
     "reproduce": ("tetherlib.reproduce", "run every notebook headless, write figures and a report"),
-    "sweep": ("tetherlib.sweep", "run a grid of cases (S0, N, ...) on a process pool or Dask"),
+    "sweep": ("tetherlib.sweep_cli", "run a grid of cases (S0, N, ...) on a process pool or Dask"),
 }
 
 

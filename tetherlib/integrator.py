@@ -151,7 +151,8 @@ def _locate(Fd, Y, k, target, a, b, ga, gb, rows):
     """
     side = 0
     for _ in range(200):
-        x = (a * gb - b * ga) / (gb - ga)
+        # secant point; bisection when it leaves the bracket or the end values coincide
+        x = (a * gb - b * ga) / (gb - ga) if gb != ga else 0.5 * (a + b)
         if not (a < x < b):
             x = 0.5 * (a + b)
         gx = _dense_sigma(Fd, Y, x, k, rows) - target

@@ -120,7 +120,7 @@ def plot_transit_sweep(table: np.ndarray, closed_form: dict | None = None,
 
     Parameters
     ----------
-    table : structured array from ``tetherlib.sweep`` (with ``t_within_100m``)
+    table : structured array from ``tetherlib.sweep`` (``tetherlib.sweeps.sweep``) (with ``t_within_100m``)
     closed_form, closed_form_near : dict label -> (S0 array, t array), optional
         Closed-form curves (s) for the left (arrival) and right (within 100 m) panels.
     paper_time : float, optional

@@ -5,21 +5,6 @@ Cheap to import: numpy and the simulator are imported when the command runs.
 from __future__ import annotations
 
 import sys
-import types
-
-
-class _CallableModule(types.ModuleType):
-    """``import tetherlib.sweep`` (done by the CLI) rebinds the package attribute ``sweep`` from
-    the function to this module; making the module callable keeps ``tetherlib.sweep(...)``
-    working whichever import came last."""
-
-    def __call__(self, *args, **kwargs):
-        from .sweeps import sweep
-
-        return sweep(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
 
 
 def _floats(text: str) -> list[float]:
