@@ -5,10 +5,11 @@ One run measures, on this machine and side by side: seconds per right-hand-side 
 ``tetherlib.dense``); whole runs of ``simulate``; the same run integrated by scipy's DOP853 with
 the dense right-hand side (``tetherlib.events.scipy_simulate``: same method, tolerances, first
 step and crossing maps, no projection); the compile cost with an empty numba cache, the
-start-up of a second process, the ``import tetherlib`` time, and the peak resident memory of
-the N = 1001 run (``resource.getrusage(RUSAGE_SELF).ru_maxrss`` in a child process). Every
-timing is the median of ``--reps`` repetitions, with min and max. Energy drift and constraint
-residual are printed for every run; targets are printed, never asserted.
+start-up of a second process, the ``import tetherlib`` time, and the peak memory of the
+N = 1001 run (``resource.getrusage(RUSAGE_SELF).ru_maxrss`` of a child process, and
+tracemalloc's peak during the run). Every timing is the median of ``--reps`` repetitions, with
+min and max. Energy drift and constraint residual are printed for every run; targets are
+printed, never asserted. The measurement primitives are in ``tetherlib.costs``.
 """
 from __future__ import annotations
 
