@@ -107,6 +107,22 @@ def explorer(controls: Mapping, compute: Callable, plot: Callable, run: bool = T
     return box
 
 
+def _s0_n_controls(params: TetherParams, S0: float, N: int, s0_range, n_options) -> dict:
+    """The S0 slider and the N selector shared by the explorers (validated)."""
+    import ipywidgets as W
+
+    lo, hi, step = (float(v) for v in s0_range)
+    if not (0.0 <= lo < hi <= params.length and step > 0):
+        raise ValueError(f"s0_range={s0_range!r}: need 0 <= min < max <= L = {params.length} m, step > 0")
+    if not lo <= S0 <= hi:
+        raise ValueError(f"S0={S0!r} is outside s0_range {lo}..{hi} m")
+    return {
+        "S0": W.FloatSlider(value=S0, min=lo, max=hi, step=step, description="S0 (m)",
+                            continuous_update=False, readout_format=".1f"),
+        "N": W.Dropdown(options=sorted(set(int(n) for n in n_options) | {N}), value=N, description="N"),
+    }
+
+
 def s0_n_explorer(plot="stroboscopic", params: TetherParams = MAST, S0: float = 600.0,
                   N: int | None = None, s0_range=(400.0, 800.0, 5.0), n_options=N_OPTIONS,
                   t_end: float = 20000.0, dt_out: float = 10.0, run: bool = True):
@@ -134,22 +150,10 @@ def s0_n_explorer(plot="stroboscopic", params: TetherParams = MAST, S0: float = 
     -------
     ipywidgets.VBox (see :func:`explorer`)
     """
-    import ipywidgets as W
-
     draw = _plotter(plot)
     N = params.n_particles if N is None else int(N)
-    lo, hi, step = (float(v) for v in s0_range)
-    if not (0.0 <= lo < hi <= params.length and step > 0):
-        raise ValueError(f"s0_range={s0_range!r}: need 0 <= min < max <= L = {params.length} m, step > 0")
-    if not lo <= S0 <= hi:
-        raise ValueError(f"S0={S0!r} is outside s0_range {lo}..{hi} m")
-    options = sorted(set(int(n) for n in n_options) | {N})
     runs = _Runs()
-    controls = {
-        "S0": W.FloatSlider(value=S0, min=lo, max=hi, step=step, description="S0 (m)",
-                            continuous_update=False, readout_format=".1f"),
-        "N": W.Dropdown(options=options, value=N, description="N"),
-    }
+    controls = _s0_n_controls(params, S0, N, s0_range, n_options)
     return explorer(controls, lambda S0, N: runs.get(params.with_(n_particles=N), S0, t_end, dt_out),
                     draw, run=run)
 
@@ -173,14 +177,8 @@ def full_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int | None 
 
     draw = _plotter(plot)
     N = params.n_particles if N is None else int(N)
-    lo, hi, step = (float(v) for v in s0_range)
-    if not lo <= S0 <= hi:
-        raise ValueError(f"S0={S0!r} is outside s0_range {lo}..{hi} m")
     runs = _Runs()
-    controls = {
-        "S0": W.FloatSlider(value=S0, min=lo, max=hi, step=step, description="S0 (m)",
-                            continuous_update=False, readout_format=".1f"),
-        "N": W.Dropdown(options=sorted(set(int(n) for n in n_options) | {N}), value=N, description="N"),
+    controls = _s0_n_controls(params, S0, N, s0_range, n_options) | {
         "crossing": W.Dropdown(options=CROSSING_OPTIONS, value=params.crossing, description="crossing"),
         "lumping": W.Dropdown(options=LUMPING_OPTIONS, value=params.lumping, description="lumping"),
         "gravity": W.Dropdown(options=GRAVITY_OPTIONS, value=params.gravity, description="gravity"),
