@@ -53,15 +53,10 @@ def approach_time(result: SimulationResult, within: float = 100.0) -> float | No
         raise ValueError(f"within={within!r} must be > 0 m")
     s = np.nan_to_num(result.s, nan=result.S0)
     heading_mother = result.end == "mother" or (result.end != "subsatellite" and s[-1] < result.S0)
-    d = s if heading_mother else result.params.length - s
-    hit = np.flatnonzero(d <= within)
-    if hit.size == 0:
-        return None
-    i = int(hit[0])
-    if i == 0 or d[i - 1] == d[i]:
-        return float(result.t[i])
-    w = (d[i - 1] - within) / (d[i - 1] - d[i])
-    return float(result.t[i - 1] + w * (result.t[i] - result.t[i - 1]))
+    target = within if heading_mother else result.params.length - within
+    if (s[0] <= target) if heading_mother else (s[0] >= target):
+        return float(result.t[0])
+    return result.time_to_reach(target)
 
 
 def motion_summary(result: SimulationResult, fraction: float = 0.25) -> dict:
