@@ -65,3 +65,10 @@ def test_bad_arguments_one_line_status_2(argv, fragment):
     assert p.returncode == 2
     err = p.stderr.strip().splitlines()
     assert len(err) == 1 and fragment in err[0] and "Traceback" not in p.stderr
+
+
+def test_samples_fall_exactly_on_sample_every(capsys):
+    d = _json(capsys, ["simulate", "--particles", "6", "--s0", "650", "--sample-every", "333", "--dt-out", "100",
+                       "--json"])
+    ts = [s["t"] for s in d["samples"]]
+    assert ts[:-1] == [333.0 * i for i in range(len(ts) - 1)] and ts[-1] == d["t_final"]

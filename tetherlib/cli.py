@@ -49,7 +49,8 @@ def _finite(x):
 
 
 def samples(result, every: float) -> list[dict]:
-    """Samples at t = 0, every ``every`` s and the final time (from the output grid)."""
+    """Samples at t = 0, every ``every`` s and the final time (nearest output sample; exact when
+    ``every`` is a multiple of the output spacing, as the CLI arranges)."""
     import numpy as np
 
     times = list(np.arange(0.0, result.t_final, every)) + [result.t_final]
@@ -77,8 +78,11 @@ def _run_simulate(args) -> int:
     if not (args.sample_every > 0 and math.isfinite(args.sample_every)):
         print(f"tetherlib simulate: error: --sample-every={args.sample_every} must be > 0", file=sys.stderr)
         return 2
-    if args.dt_out > args.sample_every:
-        args.dt_out = args.sample_every
+    if not (args.dt_out > 0 and math.isfinite(args.dt_out)):
+        print(f"tetherlib simulate: error: --dt-out={args.dt_out} must be > 0", file=sys.stderr)
+        return 2
+    # output grid refined so that every sample time falls exactly on it
+    args.dt_out = args.sample_every / max(1, math.ceil(args.sample_every / args.dt_out - 1e-9))
     try:
         params = TetherParams(
             altitude=args.altitude, length=args.length, line_density=args.line_density,
