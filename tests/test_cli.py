@@ -26,6 +26,8 @@ def test_json_contract(capsys, tmp_path):
     assert d["arrival_end"] == "mother" and d["arrival_time"] == pytest.approx(ref.arrival_time, rel=1e-12)
     assert d["crossings"] == ref.n_crossings and d["neutral_point"] == pytest.approx(MAST_6.neutral_point)
     assert d["energy_drift"] < 1e-7 and d["max_constraint_residual"] < 1e-6
+    assert d["first_negative_tension"] is None  # the six-mass tether never pushes
+    assert 0.0 < d["first_within_100m"] < d["arrival_time"]
     ts = [s["t"] for s in d["samples"]]
     assert ts[0] == 0.0 and ts[-1] == d["t_final"] and ts[1] == 500.0
     assert np.all(np.diff(ts) > 0)

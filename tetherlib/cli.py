@@ -71,6 +71,7 @@ def samples(result, every: float) -> list[dict]:
 
 
 def _run_simulate(args) -> int:
+    from .comparison import approach_time
     from .params import TetherParams
     from .result import SimulationError
     from .simulate import simulate
@@ -114,6 +115,9 @@ def _run_simulate(args) -> int:
             "angular_momentum_drift": res.angular_momentum_drift,
             "max_constraint_residual": res.max_residual,
             "min_tension": res.min_tension,
+            # well-conditioned companions of the arrival time (see README: slack and buckling)
+            "first_negative_tension": res.slack()["first_time"],
+            "first_within_100m": (approach_time(res, 100.0) if res.S0 is not None else None),
             "wall_time": wall,
             "error": failed,
             "params": params.as_dict(),

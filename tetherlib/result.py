@@ -174,6 +174,9 @@ class SimulationResult:
     def slack(self) -> dict:
         """Where the rigid strings had to push: first time and string of a negative tension.
 
+        Tensions are evaluated at the output samples only, so a brief compression between two
+        samples is missed: refine ``dt_out`` to resolve the onset.
+
         Returns a dict with ``first_time`` (s or None), ``first_string`` (1..N-1 or None),
         ``fraction`` (share of output samples with some string in compression) and ``min_tension`` (N).
         """
