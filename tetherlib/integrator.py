@@ -14,10 +14,25 @@ import math
 
 import numpy as np
 from numba import njit
-from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from .chain import (constrained_accel, crawler_sigma, project_positions, project_velocities,
                     residual)
+
+
+def _load_dop853_coefficients():
+    # scipy's coefficient table is a numpy-only file; loading it directly skips the ~0.4 s
+    # import of scipy.integrate, which would dominate `import tetherlib`.
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(importlib.util.find_spec("scipy").origin).parent / "integrate" / "_ivp" / "dop853_coefficients.py"
+    spec = importlib.util.spec_from_file_location("_tetherlib_dop853_coefficients", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+_dop = _load_dop853_coefficients()
 
 N_STAGES = _dop.N_STAGES
 A_FULL = np.ascontiguousarray(_dop.A, dtype=np.float64)
