@@ -11,7 +11,7 @@ from . import invariants as inv
 from .chain import constrained_accel, crawler_sigma, residual, workspace
 from .crossing import CROSSING_CODES, bend_angle, cross_joint, joint_geometry
 from .initial import GRAVITY_CODES, check_s0, starting_string, straight_state, system_arrays
-from .integrator import (COEFFS, EVENT_BACKWARD, EVENT_FORWARD, REACHED_T_STOP, STATUS_TEXT,
+from .integrator import (COEFFS, EVENT_FORWARD, REACHED_T_STOP, STATUS_TEXT,
                          integrate_segment)
 from .params import MAST, TetherParams, _check_positive
 from .result import CROSSING_DTYPE, SimulationError, SimulationResult

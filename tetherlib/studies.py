@@ -178,7 +178,7 @@ def exact_gravity_neutral_shift(params: TetherParams, h: float = 0.01) -> float:
     From the straight initial state with ``params.gravity`` (the shift is 0 for "linear"),
     by a secant through S0 = s_n and s_n + h.
     """
-    from .initial import along_string_accel, starting_string, straight_state
+    from .initial import along_string_accel, straight_state
 
     sn = params.neutral_point
     k = min(int((sn + 0.5 * h) // params.string_length) + 1, params.n_particles - 1)
