@@ -65,7 +65,7 @@ def centre_of_mass(Y: np.ndarray, m: np.ndarray) -> np.ndarray:
 
 
 def to_orbiting_frame(Y: np.ndarray, m: np.ndarray, R0: float) -> np.ndarray:
-    """Positions in the paper's orbiting frame (MODEL.md section 6), m, shape (..., M, 2).
+    """Positions in the paper's orbiting frame (``docs/model.md``, frames), m, shape (..., M, 2).
 
     Origin at the system's centre of mass, x along the flight direction (local horizontal),
     z toward the Earth's centre. Component 0 is x, component 1 is z.

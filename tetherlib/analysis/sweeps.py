@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .params import TetherParams
+from ..model.params import TetherParams
 
 PARAM_FIELDS = tuple(f.name for f in fields(TetherParams) if f.init)
 RUN_FIELDS = {"S0": None, "t_end": 20000.0, "dt_out": 50.0, "rtol": 1e-11, "atol": 1e-9}
@@ -60,8 +60,8 @@ def normalise_case(case) -> dict:
     full = params.as_dict()
     for k, default in RUN_FIELDS.items():
         full[k] = case.get(k, default)
-    from .initial import check_s0
-    from .params import _check_positive
+    from ..model.initial import check_s0
+    from ..model.params import _check_positive
     full["S0"] = None if full["S0"] is None else check_s0(params, full["S0"])
     for k in ("t_end", "dt_out", "rtol", "atol"):
         full[k] = _check_positive(k, full[k])
@@ -92,8 +92,8 @@ def case_id(case: dict) -> str:
 
 def run_case(case: dict) -> dict:
     """Run one normalised case (in a worker) and return its flat record; never raises."""
-    from .result import SimulationError
-    from .simulate import simulate
+    from ..model.result import SimulationError
+    from ..model.simulate import simulate
 
     rec = dict(case)
     rec["case_id"] = case_id(case)

@@ -1,26 +1,14 @@
-"""Initial condition of MODEL.md section 3 and the crawler's starting string."""
+"""Initial condition (``docs/model.md``, initial condition) and the crawler's starting string."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from .chain import constrained_accel, workspace
+from ..core.dynamics import rhs
+from ..core.system import System
 from .params import TetherParams
-
-#: grav code of each gravity option, as the kernels take it
-GRAVITY_CODES = {"exact": 0, "linear": 1}
-
-
-def system_arrays(params: TetherParams, with_crawler: bool = True):
-    """Masses m (M = N+1, crawler last; 0 when absent) and inverse masses for the kernels."""
-    m = np.append(np.asarray(params.tether_masses, dtype=float),
-                  params.m_crawler if with_crawler else 0.0)
-    minv = np.zeros_like(m)
-    minv[:-1] = 1.0 / m[:-1]
-    # an absent crawler keeps a finite inverse mass; no constraint or force ever touches it
-    minv[-1] = 1.0 / params.m_crawler
-    return m, minv
+from .system import build_system
 
 
 def check_s0(params: TetherParams, S0) -> float:
@@ -56,14 +44,12 @@ def straight_state(params: TetherParams, S0: float | None) -> np.ndarray:
     return Y
 
 
-def along_string_accel(params: TetherParams, Y: np.ndarray, k: int) -> float:
-    """d^2 sigma / dt^2 of the crawler on string k for state Y, m/s^2."""
-    _, minv = system_arrays(params)
-    M = minv.shape[0]
-    ws, lam = workspace(params.n_particles)
-    acc = np.zeros((M, 2))
-    constrained_accel(Y[:M], Y[M:], minv, k, params.mean_motion, params.mu, params.orbit_radius,
-                      GRAVITY_CODES[params.gravity], acc, lam, ws)
+def along_string_accel(sys: System, Y: np.ndarray, k: int) -> float:
+    """d^2 sigma / dt^2 of the crawler on string k for state Y (at t = 0), m/s^2."""
+    M = sys.minv.shape[0]
+    F = np.zeros_like(Y)
+    rhs(0.0, Y, F, k, sys)
+    acc = F[M:]
     d = Y[k, :] - Y[k - 1, :]
     return float(np.dot(acc[M - 1] - acc[k - 1], d) / np.linalg.norm(d))
 
@@ -80,8 +66,9 @@ def starting_string(params: TetherParams, S0: float, Y: np.ndarray) -> tuple[int
     j = round(S0 / Lc)
     if abs(S0 - j * Lc) > 1e-9 * Lc:
         return min(int(S0 // Lc) + 1, N - 1), None
+    sys = build_system(params)
     if j == 0:
-        return 1, ("mother" if along_string_accel(params, Y, 1) < 0.0 else None)
+        return 1, ("mother" if along_string_accel(sys, Y, 1) < 0.0 else None)
     if j == N - 1:
-        return N - 1, ("subsatellite" if along_string_accel(params, Y, N - 1) > 0.0 else None)
-    return (j + 1 if along_string_accel(params, Y, j) > 0.0 else j), None
+        return N - 1, ("subsatellite" if along_string_accel(sys, Y, N - 1) > 0.0 else None)
+    return (j + 1 if along_string_accel(sys, Y, j) > 0.0 else j), None

@@ -1,8 +1,8 @@
 """Compiled event-driven integrator: Dormand-Prince 8(5,3) with dense output and projection.
 
-The method, its coefficients, error norm and step-size control are those of scipy's
-``DOP853`` (Hairer, Norsett & Wanner; coefficients taken from scipy so they are not retyped);
-the loop runs in numba so that per-step overhead is microseconds. A segment integrates with
+The method (Hairer, Norsett & Wanner; coefficients in ``tetherlib.core.dop853``), its error norm
+and step-size control are those of scipy's ``DOP853``; the loop runs in numba so that per-step
+overhead is microseconds. It integrates any tether model through ``tetherlib.core.dynamics``. A segment integrates with
 the crawler on one string until t_stop or until the crawler reaches an end of the string
 (sigma = Lc moving forward, sigma = 0 moving back), which is located on the dense output to
 round-off. After every accepted step the constraints are restored by projection when their
@@ -15,33 +15,50 @@ import math
 import numpy as np
 from numba import njit
 
-from .chain import (constrained_accel, crawler_sigma, project_positions, project_velocities,
-                    residual)
+from typing import NamedTuple
+
+from . import dop853
+from .dynamics import residual, restore, rhs
+from .geometry import crawler_sigma
+
+N_STAGES = dop853.N_STAGES
+COEFFS = tuple(np.ascontiguousarray(a, dtype=np.float64)
+               for a in (dop853.A, dop853.B, dop853.C, dop853.E3, dop853.E5, dop853.D))
 
 
-def _load_dop853_coefficients():
-    # scipy's coefficient table is a numpy-only file; loading it directly skips the ~0.4 s
-    # import of scipy.integrate, which would dominate `import tetherlib`.
-    import importlib.util
-    from pathlib import Path
+class Control(NamedTuple):
+    """Error and constraint control of a segment (what ``simulate`` validates and passes on).
 
-    path = Path(importlib.util.find_spec("scipy").origin).parent / "integrate" / "_ivp" / "dop853_coefficients.py"
-    spec = importlib.util.spec_from_file_location("_tetherlib_dop853_coefficients", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    rtol: relative tolerance; atol_pos (m) and atol_vel (m/s): absolute tolerances on positions
+    and velocities; max_step: largest step, s; proj_tol: residual (m) above which the state is
+    projected back onto the constraints.
+    """
+
+    rtol: float
+    atol_pos: float
+    atol_vel: float
+    max_step: float
+    proj_tol: float
 
 
-_dop = _load_dop853_coefficients()
+class Segment(NamedTuple):
+    """What ``integrate_segment`` returns.
 
-N_STAGES = _dop.N_STAGES
-A_FULL = np.ascontiguousarray(_dop.A, dtype=np.float64)
-B = np.ascontiguousarray(_dop.B, dtype=np.float64)
-C_FULL = np.ascontiguousarray(_dop.C, dtype=np.float64)
-E3 = np.ascontiguousarray(_dop.E3, dtype=np.float64)
-E5 = np.ascontiguousarray(_dop.E5, dtype=np.float64)
-D = np.ascontiguousarray(_dop.D, dtype=np.float64)
-COEFFS = (A_FULL, B, C_FULL, E3, E5, D)
+    status: REACHED_T_STOP, EVENT_FORWARD, EVENT_BACKWARD or a failure code (< 0); t (s) and
+    Y: where it stopped; h: the step to try next, s; i_out: the next output index to fill;
+    n_steps, n_rhs, n_proj: accepted steps, right-hand sides, projections; max_residual: the
+    largest constraint violation seen before any projection, m.
+    """
+
+    status: int
+    t: float
+    Y: np.ndarray
+    h: float
+    i_out: int
+    n_steps: int
+    n_rhs: int
+    n_proj: int
+    max_residual: float
 
 # status codes of integrate_segment
 REACHED_T_STOP = 0
@@ -63,14 +80,6 @@ STATUS_TEXT = {
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
-
-
-@njit(cache=True)
-def rhs(Y, F, minv, k, n, mu, R0, grav, lam, ws):
-    """Time derivative of the state Y (shape (2M, 2)) into F."""
-    M = minv.shape[0]
-    F[:M] = Y[M:]
-    constrained_accel(Y[:M], Y[M:], minv, k, n, mu, R0, grav, F[M:], lam, ws)
 
 
 @njit(cache=True)
@@ -109,11 +118,11 @@ def _stage(K, s, Y, h, A, out):
 
 
 @njit(cache=True)
-def _dense_coeffs(K, Y, Ynew, h, A, D, Fd, tmp, minv, k, n, mu, R0, grav, lam, ws):
+def _dense_coeffs(K, t, Y, Ynew, h, A, C, D, Fd, tmp, k, sys):
     """Extra stages and the 7 interpolation coefficients of DOP853's dense output."""
     for s in range(N_STAGES + 1, 16):
         _stage(K, s, Y, h, A, tmp)
-        rhs(tmp, K[s], minv, k, n, mu, R0, grav, lam, ws)
+        rhs(t + C[s] * h, tmp, K[s], k, sys)
     dy = Ynew - Y
     Fd[0] = dy
     Fd[1] = h * K[0] - dy
@@ -237,16 +246,16 @@ def _along(Y, F, k, M):
 
 
 @njit(cache=True)
-def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, atol_pos,
-                      atol_vel, max_step, proj_tol, max_steps, t_out, out_Y, i_out, coeffs,
-                      lam, ws):
+def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, i_out):
     """Integrate from (t0, Y0) with the crawler on string k until t_stop or a joint.
 
-    Fills out_Y[i] for every requested output time t_out[i] passed (from index i_out on).
-    Returns (status, t, Y, h_next, i_out, n_steps, n_rhs, n_proj, max_residual) where
-    max_residual is the largest constraint violation seen before any projection, m.
+    Fills out_Y[i] for every requested output time t_out[i] passed (from index i_out on); stops
+    with FAIL_MAX_STEPS after ``max_steps`` accepted steps (the caller may go on from there).
+    Returns a ``Segment``.
     """
-    A, Bc, C, E3, E5, D = coeffs
+    A, Bc, C, E3, E5, D = COEFFS
+    rtol, atol_pos, atol_vel, max_step, proj_tol = ctl
+    Lc = sys.Lc
     M2 = Y0.shape[0]
     M = M2 // 2
     K = np.zeros((16, M2, 2))
@@ -259,8 +268,8 @@ def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, at
     n_steps = 0
     n_rhs = 1
     n_proj = 0
-    max_res = residual(Y[:M], k, Lc)
-    rhs(Y, K[0], minv, k, n, mu, R0, grav, lam, ws)
+    max_res = residual(Y, k, sys)
+    rhs(t, Y, K[0], k, sys)
     h = h0
     if h <= 0.0:
         h = min(max_step, 1.0)
@@ -270,29 +279,29 @@ def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, at
         sig = 0.5 * Lc
     while True:
         if t >= t_stop:
-            return REACHED_T_STOP, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+            return Segment(REACHED_T_STOP, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
         if n_steps >= max_steps:
-            return FAIL_MAX_STEPS, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+            return Segment(FAIL_MAX_STEPS, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
         h = min(h, max_step)
         min_step = 10.0 * (np.nextafter(t, np.inf) - t)
         rejected = False
         while True:
             if h < min_step:
-                return FAIL_STEP_TOO_SMALL, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+                return Segment(FAIL_STEP_TOO_SMALL, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
             t_new = t + h
             if t_new > t_stop:
                 t_new = t_stop
             hh = t_new - t
             for s in range(1, N_STAGES):
                 _stage(K, s, Y, hh, A, tmp)
-                rhs(tmp, K[s], minv, k, n, mu, R0, grav, lam, ws)
+                rhs(t + C[s] * hh, tmp, K[s], k, sys)
             for i in range(M2):
                 for c in range(2):
                     acc = 0.0
                     for s in range(N_STAGES):
                         acc += Bc[s] * K[s, i, c]
                     Ynew[i, c] = Y[i, c] + hh * acc
-            rhs(Ynew, K[N_STAGES], minv, k, n, mu, R0, grav, lam, ws)
+            rhs(t_new, Ynew, K[N_STAGES], k, sys)
             n_rhs += N_STAGES
             if not np.all(np.isfinite(K[N_STAGES])) or not np.all(np.isfinite(Ynew)):
                 err = np.inf
@@ -309,7 +318,7 @@ def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, at
                 break
             if not np.isfinite(err):
                 if hh < 1e-6:
-                    return FAIL_NOT_FINITE, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+                    return Segment(FAIL_NOT_FINITE, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
                 h = hh * MIN_FACTOR
             else:
                 h = hh * max(MIN_FACTOR, SAFETY * err ** (-1.0 / 8.0))
@@ -329,12 +338,12 @@ def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, at
             reach = 2.0 * (abs(v0) * hh + 0.5 * abs(a0) * hh * hh) + abs(sig_new - sig)
             near = min(sig, sig_new) - reach <= 0.0 or max(sig, sig_new) + reach >= Lc
         if dense or near:
-            _dense_coeffs(K, Y, Ynew, hh, A, D, Fd, tmp, minv, k, n, mu, R0, grav, lam, ws)
+            _dense_coeffs(K, t, Y, Ynew, hh, A, C, D, Fd, tmp, k, sys)
             n_rhs += 3
             if near:
                 status, x_ev = _find_event(Fd, Y, k, Lc, sig, rows)
                 if status == FAIL_ZENO:
-                    return FAIL_ZENO, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
+                    return Segment(FAIL_ZENO, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
             t_ev = t + x_ev * hh
             while i_out < t_out.shape[0] and t_out[i_out] <= t_new and (
                     status == REACHED_T_STOP or t_out[i_out] < t_ev):
@@ -342,25 +351,23 @@ def integrate_segment(t0, Y0, t_stop, h0, k, minv, Lc, n, mu, R0, grav, rtol, at
                 i_out += 1
             if status != REACHED_T_STOP:
                 _dense_eval(Fd, Y, x_ev, Ynew)
-                res = residual(Ynew[:M], k, Lc)
+                res = residual(Ynew, k, sys)
                 if res > max_res:
                     max_res = res
                 if res > proj_tol:
-                    project_positions(Ynew[:M], minv, k, Lc, ws, lam, proj_tol, 5)
-                    project_velocities(Ynew[:M], Ynew[M:], minv, k, ws, lam)
+                    restore(Ynew, k, sys, proj_tol)
                     n_proj += 1
-                return status, t_ev, Ynew, h, i_out, n_steps, n_rhs, n_proj, max_res
+                return Segment(status, t_ev, Ynew, h, i_out, n_steps, n_rhs, n_proj, max_res)
         t = t_new
-        res = residual(Ynew[:M], k, Lc)
+        res = residual(Ynew, k, sys)
         if res > max_res:
             max_res = res
         Y[:, :] = Ynew
         if res > proj_tol:
-            r_after = project_positions(Y[:M], minv, k, Lc, ws, lam, 0.1 * proj_tol, 5)
+            r_after = restore(Y, k, sys, 0.1 * proj_tol)
             if r_after > proj_tol:
-                return FAIL_PROJECTION, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res
-            project_velocities(Y[:M], Y[M:], minv, k, ws, lam)
-            rhs(Y, K[0], minv, k, n, mu, R0, grav, lam, ws)
+                return Segment(FAIL_PROJECTION, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
+            rhs(t, Y, K[0], k, sys)
             n_rhs += 1
             n_proj += 1
         else:

@@ -1,13 +1,6 @@
-"""Compiled O(N) core of the chain: applied forces, the multiplier solve, projection.
+"""The rigid-string chain: constraints, the O(N) multiplier solve and the projections.
 
-State layout (shared by every kernel): a 2-D array ``Y`` of shape (2M, 2), M = N + 1, in the
-Hill frame of the reference circular orbit (origin on the reference orbit, X radially outward,
-Y along the reference orbital velocity, rotating at the orbital rate n). Rows 0..N-1 are the
-positions of tether particles 0 (mother) .. N-1 (subsatellite), row N is the crawler, rows
-M..2M-1 the velocities in the same order. Offsets from the reference point are ~1 km while the
-orbit radius is ~6.8e6 m, so gravity is written as a cancellation-free difference.
-
-Constraints (each a quadratic in the positions):
+Constraints (each a quadratic in the positions; layout of ``Y`` in ``tetherlib.core.system``):
 - string j = 1..N-1:  phi_j = (|d_j|^2 - Lc^2) / 2,  d_j = p_j - p_{j-1};
 - crawler on string k: psi = d_k x w,  w = c - p_{k-1}  (k = 0 means: no crawler).
 ``J M^-1 J^T`` is tridiagonal in the strings plus one border row/column with at most three
@@ -21,31 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-GRAV_EXACT = 0
-GRAV_LINEAR = 1
-
-
-@njit(cache=True)
-def applied_accel(pos, vel, n, mu, R0, grav, out):
-    """Applied acceleration (gravity difference, centrifugal, Coriolis) in the Hill frame, m/s^2."""
-    n2 = n * n
-    for i in range(pos.shape[0]):
-        X = pos[i, 0]
-        Y = pos[i, 1]
-        if grav == GRAV_EXACT:
-            rx = R0 + X
-            r2 = rx * rx + Y * Y
-            r = math.sqrt(r2)
-            dr = -(2.0 * R0 * X + X * X + Y * Y) / (R0 + r)  # R0 - r, without cancellation
-            inv_r3 = 1.0 / (r2 * r)
-            dinv = dr * (R0 * R0 + R0 * r + r2) * inv_r3 / (R0 * R0 * R0)  # 1/r^3 - 1/R0^3
-            ax = -mu * (X * inv_r3 + R0 * dinv) + n2 * X
-            ay = -mu * Y * inv_r3 + n2 * Y
-        else:
-            ax = 3.0 * n2 * X
-            ay = 0.0
-        out[i, 0] = ax + 2.0 * n * vel[i, 1]
-        out[i, 1] = ay - 2.0 * n * vel[i, 0]
+from .gravity import applied_accel
 
 
 @njit(cache=True)
@@ -164,17 +133,18 @@ def jacobian_times(pos, k, v, out):
 
 
 @njit(cache=True)
-def constrained_accel(pos, vel, minv, k, n, mu, R0, grav, acc, lam, ws):
-    """Accelerations of every body and the multipliers, O(N) (MODEL.md section 2).
+def accel(t, pos, vel, k, sys, acc):
+    """Accelerations of every body (into ``acc``) and the multipliers (into ``sys.lam``), O(N).
 
     Solves (J M^-1 J^T) lambda = gamma - J M^-1 Q with gamma = -Jdot qdot, then
-    a = M^-1 (Q + J^T lambda). ``lam`` has N entries: strings 1..N-1, then the crawler.
-    ``ws`` is a (5, N-1) work array. Returns nothing; fills ``acc`` and ``lam``.
+    a = M^-1 (Q + J^T lambda). ``sys.lam`` has N entries: strings 1..N-1, then the crawler.
+    The rigid chain has no explicit time dependence; ``t`` (s) is taken for the common signature.
     """
     N = pos.shape[0] - 1
     ns = N - 1
+    minv, lam, ws = sys.minv, sys.lam, sys.ws
     diag, off, bvec, cp, x2 = ws[0], ws[1], ws[2], ws[3], ws[4]
-    applied_accel(pos, vel, n, mu, R0, grav, acc)
+    applied_accel(pos, vel, sys, acc)
     if k == 0:
         acc[N, 0] = 0.0
         acc[N, 1] = 0.0
@@ -223,7 +193,7 @@ def residual(pos, k, Lc):
 
 
 @njit(cache=True)
-def project_velocities(pos, vel, minv, k, ws, lam):
+def project_velocities(pos, vel, k, sys):
     """Mass-weighted projection of the velocities onto J v = 0 (in place).
 
     Equivalent to the perfectly plastic impulse that enforces the velocity constraints; it
@@ -231,6 +201,7 @@ def project_velocities(pos, vel, minv, k, ws, lam):
     """
     N = pos.shape[0] - 1
     ns = N - 1
+    minv, lam, ws = sys.minv, sys.lam, sys.ws
     diag, off, bvec, cp, x2 = ws[0], ws[1], ws[2], ws[3], ws[4]
     corner = assemble(pos, minv, k, diag, off, bvec)
     rhs = lam[:ns]
@@ -242,13 +213,14 @@ def project_velocities(pos, vel, minv, k, ws, lam):
 
 
 @njit(cache=True)
-def project_positions(pos, minv, k, Lc, ws, lam, tol, max_iter):
+def project_positions(pos, k, sys, tol, max_iter):
     """Mass-weighted Newton projection of the positions onto the constraints (in place).
 
     Returns the residual after the last iteration, m.
     """
     N = pos.shape[0] - 1
     ns = N - 1
+    minv, lam, ws, Lc = sys.minv, sys.lam, sys.ws, sys.Lc
     diag, off, bvec, cp, x2 = ws[0], ws[1], ws[2], ws[3], ws[4]
     dq = np.zeros_like(pos)
     for _ in range(max_iter):
@@ -274,19 +246,3 @@ def project_positions(pos, minv, k, Lc, ws, lam, tol, max_iter):
             pos[i, 0] += dq[i, 0]
             pos[i, 1] += dq[i, 1]
     return residual(pos, k, Lc)
-
-
-@njit(cache=True)
-def crawler_sigma(pos, k):
-    """Arc length of the crawler along string k from particle k-1, m (projection on the string)."""
-    N = pos.shape[0] - 1
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    wx = pos[N, 0] - pos[k - 1, 0]
-    wy = pos[N, 1] - pos[k - 1, 1]
-    return (wx * dx + wy * dy) / math.sqrt(dx * dx + dy * dy)
-
-
-def workspace(n_particles: int) -> tuple[np.ndarray, np.ndarray]:
-    """Work arrays for the kernels: ``ws`` of shape (5, N-1) and ``lam`` of length N."""
-    return np.zeros((5, max(n_particles - 1, 1))), np.zeros(n_particles)

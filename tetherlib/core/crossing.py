@@ -1,4 +1,4 @@
-"""Joint-crossing maps (MODEL.md section 4) as small functions on the state arrays.
+"""Joint-crossing maps (``docs/model.md``, crossing a joint) as small functions on the state arrays.
 
 When the crawler reaches joint J (particle J) it leaves string ``old`` for string ``new``.
 Every map acts on velocities only and leaves the crawler exactly at particle J; afterwards
@@ -18,61 +18,42 @@ import math
 import numpy as np
 from numba import njit
 
-from .chain import project_velocities
+from .geometry import bend_angle, joint_geometry
+from .rigid import project_velocities
+from .system import CROSS_ELASTIC, CROSS_PAPER
 
-ELASTIC = 0
-PLASTIC = 1
-PAPER = 2
-CROSSING_CODES = {"elastic": ELASTIC, "plastic": PLASTIC, "paper": PAPER}
-
-
-@njit(cache=True)
-def joint_geometry(pos, J, forward):
-    """Old and new string indices and the unit vector of the new string (toward larger s)."""
-    if forward:
-        old, new = J, J + 1
-    else:
-        old, new = J + 1, J
-    ex = pos[new, 0] - pos[new - 1, 0]
-    ey = pos[new, 1] - pos[new - 1, 1]
-    ln = math.sqrt(ex * ex + ey * ey)
-    return old, new, ex / ln, ey / ln
+#: impulse_crossing status: the crawler goes on past the joint
+CROSSED = 0
+#: impulse_crossing status: the map leaves the crawler no speed past the joint (it stays there)
+STUCK = 1
 
 
 @njit(cache=True)
-def bend_angle(pos, old, new):
-    """Signed angle from string ``old`` to string ``new`` (about the orbit normal), rad."""
-    ax = pos[old, 0] - pos[old - 1, 0]
-    ay = pos[old, 1] - pos[old - 1, 1]
-    bx = pos[new, 0] - pos[new - 1, 0]
-    by = pos[new, 1] - pos[new - 1, 1]
-    return math.atan2(ax * by - ay * bx, ax * bx + ay * by)
-
-
-@njit(cache=True)
-def tether_mobility(pos, minv, J, ws, lam):
+def tether_mobility(pos, J, sys):
     """2x2 mobility W of particle J in the tether alone: dv_J = W @ impulse, s/kg."""
+    minv = sys.minv
     W = np.zeros((2, 2))
     v = np.zeros_like(pos)
     for a in range(2):
         v[:, :] = 0.0
         v[J, a] = minv[J]
-        project_velocities(pos, v, minv, 0, ws, lam)
+        project_velocities(pos, v, 0, sys)
         W[0, a] = v[J, 0]
         W[1, a] = v[J, 1]
     return W
 
 
 @njit(cache=True)
-def impulse_crossing(pos, vel, minv, J, forward, mode, ws, lam):
-    """Apply the elastic or plastic crossing impulse at joint J in place.
+def impulse_crossing(pos, vel, J, forward, sys):
+    """Apply the elastic or plastic crossing impulse (``sys.crossing``) at joint J in place.
 
-    Returns (new string index, sdot after, status); status 0 is success, 1 means the plastic
-    map left the crawler with no speed along its direction of travel (it would stop at J).
+    Returns (new string index, sdot after, status): status CROSSED, or STUCK when the plastic
+    map leaves the crawler no speed along its direction of travel (it would stop at J).
     """
     N = pos.shape[0] - 1
+    minv = sys.minv
     old, new, ex, ey = joint_geometry(pos, J, forward)
-    W = tether_mobility(pos, minv, J, ws, lam)
+    W = tether_mobility(pos, J, sys)
     mci = minv[N]
     k00 = W[0, 0] + mci
     k01 = W[0, 1]
@@ -94,13 +75,13 @@ def impulse_crossing(pos, vel, minv, J, forward, mode, ws, lam):
     eKe = ex * kex + ey * key
     eKu = ex * kux + ey * kuy
     sgn = 1.0 if forward else -1.0
-    if mode == ELASTIC:
+    if sys.crossing == CROSS_ELASTIC:
         sdot = sgn * math.sqrt(uKu / eKe)
     else:
         sdot = eKu / eKe
-    status = 0
+    status = CROSSED
     if sgn * sdot <= 0.0:
-        status = 1
+        status = STUCK
     rx = sdot * ex - ux
     ry = sdot * ey - uy
     px = i00 * rx + i01 * ry
@@ -110,26 +91,26 @@ def impulse_crossing(pos, vel, minv, J, forward, mode, ws, lam):
     vel[J, 0] -= minv[J] * px
     vel[J, 1] -= minv[J] * py
     # Spread -P through the rigid strings: the tether's velocities satisfied J v = 0 before.
-    project_velocities(pos, vel, minv, 0, ws, lam)
+    project_velocities(pos, vel, 0, sys)
     pos[N, 0] = pos[J, 0]
     pos[N, 1] = pos[J, 1]
-    project_velocities(pos, vel, minv, new, ws, lam)
+    project_velocities(pos, vel, new, sys)
     return new, sdot, status
 
 
 @njit(cache=True)
-def paper_crossing(pos, vel, minv, J, forward, ws, lam):
+def paper_crossing(pos, vel, J, forward, sys):
     """The paper's Eqs. 14-15 as printed, then a mass-weighted projection (in place).
 
     theta_i is the angle of string i measured counter-clockwise about the orbit normal; the
     rates of the old and new strings change by Eqs. 14-15 with the signed sliding speed and
     bend angle theta_new - theta_old; every other string rate, the crawler's velocity relative
     to particle J and the total linear momentum are held; then the velocities are projected
-    onto the new constraints. Returns (new string index, sdot after, status 0).
+    onto the new constraints. Returns (new string index, sdot after, CROSSED).
     """
     N = pos.shape[0] - 1
     old, new, ex, ey = joint_geometry(pos, J, forward)
-    m = 1.0 / minv
+    m = 1.0 / sys.minv
     mc, mJ, m0, mN1 = m[N], m[J], m[0], m[N - 1]
     far = J + 1 if forward else J - 1
     ox = pos[old, 0] - pos[old - 1, 0]
@@ -180,15 +161,21 @@ def paper_crossing(pos, vel, minv, J, forward, ws, lam):
         vel[i, 1] += cy
     pos[N, 0] = pos[J, 0]
     pos[N, 1] = pos[J, 1]
-    project_velocities(pos, vel, minv, new, ws, lam)
+    project_velocities(pos, vel, new, sys)
     ux = vel[N, 0] - vel[J, 0]
     uy = vel[N, 1] - vel[J, 1]
-    return new, ux * ex + uy * ey, 0
+    return new, ux * ex + uy * ey, CROSSED
 
 
 @njit(cache=True)
-def cross_joint(pos, vel, minv, J, forward, mode, ws, lam):
-    """Dispatch to the crossing map ``mode`` (ELASTIC, PLASTIC or PAPER)."""
-    if mode == PAPER:
-        return paper_crossing(pos, vel, minv, J, forward, ws, lam)
-    return impulse_crossing(pos, vel, minv, J, forward, mode, ws, lam)
+def cross_joint(t, Y, J, forward, sys):
+    """The crawler at joint J (time t, s) moves onto the next string: apply ``sys.crossing``.
+
+    Acts in place on the state ``Y`` (2M, 2); returns (new string, sdot after (m/s), status).
+    """
+    M = Y.shape[0] // 2
+    pos = Y[:M]
+    vel = Y[M:]
+    if sys.crossing == CROSS_PAPER:
+        return paper_crossing(pos, vel, J, forward, sys)
+    return impulse_crossing(pos, vel, J, forward, sys)

@@ -2,7 +2,8 @@
 
 Reference: H. A. Fujii, T. Watanabe, T. Kusagaya, D. Sato, M. Ohta, "Dynamics of a Flexible
 Space Tether Equipped with a Crawler Mass", Engineering Note, Table 1 (MAST: multi-application
-survivable tether experiment). Choices the paper leaves open follow ``shared/MODEL.md``.
+survivable tether experiment). Choices the paper leaves open are described in
+``docs/model.md``; the options and their meanings are in ``tetherlib.model.options``.
 """
 from __future__ import annotations
 
@@ -11,12 +12,10 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from .options import OPTIONS, choices, default
+
 MU_EARTH = 3.986004418e14  #: Earth's gravitational parameter, m^3/s^2
 R_EARTH = 6378137.0  #: Earth's equatorial radius, m
-
-LUMPING_OPTIONS = ("paper", "conserve")
-GRAVITY_OPTIONS = ("exact", "linear")
-CROSSING_OPTIONS = ("elastic", "plastic", "paper")
 
 
 def _check_finite(name: str, value) -> float:
@@ -73,7 +72,7 @@ class TetherParams:
         ``exact``: point-Earth inverse-square gravity on every particle. ``linear``: the
         linearised gravity-gradient (Hill / Clohessy-Wiltshire) field about the reference orbit.
     crossing : {"elastic", "plastic", "paper"}
-        Joint-crossing map (MODEL.md section 4). ``elastic`` conserves energy and momentum.
+        Joint-crossing map (``docs/model.md``). ``elastic`` conserves energy and momentum.
     mu : float
         Gravitational parameter of the central body, m^3/s^2 (> 0).
     r_earth : float
@@ -87,9 +86,9 @@ class TetherParams:
     m_sub: float = 1.0
     m_crawler: float = 1.0
     n_particles: int = 101
-    lumping: str = "paper"
-    gravity: str = "exact"
-    crossing: str = "elastic"
+    lumping: str = default("lumping")
+    gravity: str = default("gravity")
+    crossing: str = default("crossing")
     mu: float = MU_EARTH
     r_earth: float = R_EARTH
     _masses: np.ndarray = field(init=False, repr=False, compare=False)
@@ -105,9 +104,8 @@ class TetherParams:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
             raise ValueError(f"n_particles={n!r} must be an integer >= 2 (end bodies included)")
         object.__setattr__(self, "n_particles", int(n))
-        _check_option("lumping", self.lumping, LUMPING_OPTIONS)
-        _check_option("gravity", self.gravity, GRAVITY_OPTIONS)
-        _check_option("crossing", self.crossing, CROSSING_OPTIONS)
+        for name in OPTIONS:
+            _check_option(name, getattr(self, name), choices(name))
         m = np.full(self.n_particles, rho * self.string_length)
         m[0], m[-1] = self.m_mother, self.m_sub
         if self.lumping == "conserve":
@@ -151,7 +149,7 @@ class TetherParams:
     def neutral_point(self) -> float:
         """Arc length from the mother of the tether particles' centre of mass, m.
 
-        A crawler placed there on a straight vertical tether stays put (MODEL.md section 7).
+        A crawler placed there on a straight vertical tether stays put (linear gravity gradient).
         """
         s = np.arange(self.n_particles) * self.string_length
         return float(np.dot(self._masses, s) / self._masses.sum())

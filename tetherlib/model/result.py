@@ -245,3 +245,11 @@ class SimulationError(RuntimeError):
     def __init__(self, message: str, result: SimulationResult | None):
         super().__init__(message)
         self.result = result
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C (SIGINT). ``.result`` holds everything computed up to then."""
+
+    def __init__(self, message: str, result: SimulationResult | None):
+        super().__init__(message)
+        self.result = result

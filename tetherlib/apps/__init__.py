@@ -1,0 +1,1 @@
+"""Programs: the command line (simulate, sweep, bench, reproduce) and the web app."""

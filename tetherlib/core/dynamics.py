@@ -1,0 +1,70 @@
+"""The equations of motion of a tether model, behind one set of entry points.
+
+Every integrator and diagnostic calls these, never a model's kernels directly, so a new tether
+model is one kernel module plus a branch here:
+
+- ``rhs(t, Y, F, k, sys)``: time derivative of the state;
+- ``residual(Y, k, sys)``: largest constraint violation, m;
+- ``restore(Y, k, sys, tol)``: project the state back onto the constraints;
+- ``tensions(t, Y, k, sys, out)``: string tensions, N.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import rigid
+from .geometry import crawler_sigma
+
+
+@njit(cache=True)
+def rhs(t, Y, F, k, sys):
+    """Time derivative of the state Y (shape (2M, 2)) at time t (s) into F."""
+    M = sys.minv.shape[0]
+    F[:M] = Y[M:]
+    rigid.accel(t, Y[:M], Y[M:], k, sys, F[M:])
+
+
+@njit(cache=True)
+def residual(Y, k, sys):
+    """Largest constraint violation of the positions in Y, m."""
+    return rigid.residual(Y[:sys.minv.shape[0]], k, sys.Lc)
+
+
+@njit(cache=True)
+def restore(Y, k, sys, tol):
+    """Project positions (Newton, up to 5 iterations) and velocities back onto the constraints.
+
+    Returns the positions' residual after the projection, m.
+    """
+    M = sys.minv.shape[0]
+    r = rigid.project_positions(Y[:M], k, sys, tol, 5)
+    rigid.project_velocities(Y[:M], Y[M:], k, sys)
+    return r
+
+
+@njit(cache=True)
+def tensions(t, Y, k, sys, acc, out):
+    """String tensions (N-1,) of state Y into ``out``, N; ``acc`` is (M, 2) scratch."""
+    M = sys.minv.shape[0]
+    pos = Y[:M]
+    rigid.accel(t, pos, Y[M:], k, sys, acc)
+    for j in range(1, M - 1):
+        dx = pos[j, 0] - pos[j - 1, 0]
+        dy = pos[j, 1] - pos[j - 1, 1]
+        out[j - 1] = -sys.lam[j - 1] * math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def diagnose(ts, Ys, ks, sys, tension, sigma, res):
+    """Per stored sample (times ``ts``, s): string tensions (N), the crawler's sigma on its
+    string (m; NaN without a crawler) and the constraint residual (m)."""
+    M = sys.minv.shape[0]
+    acc = np.zeros((M, 2))
+    for i in range(Ys.shape[0]):
+        k = ks[i]
+        tensions(ts[i], Ys[i], k, sys, acc, tension[i])
+        sigma[i] = crawler_sigma(Ys[i, :M], k) if k > 0 else np.nan
+        res[i] = residual(Ys[i], k, sys)

@@ -1,0 +1,40 @@
+"""Where the crawler is on its string, and the geometry of a joint (small pure kernels)."""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def crawler_sigma(pos, k):
+    """Arc length of the crawler along string k from particle k-1, m (projection on the string)."""
+    N = pos.shape[0] - 1
+    dx = pos[k, 0] - pos[k - 1, 0]
+    dy = pos[k, 1] - pos[k - 1, 1]
+    wx = pos[N, 0] - pos[k - 1, 0]
+    wy = pos[N, 1] - pos[k - 1, 1]
+    return (wx * dx + wy * dy) / math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def joint_geometry(pos, J, forward):
+    """Old and new string indices and the unit vector of the new string (toward larger s)."""
+    if forward:
+        old, new = J, J + 1
+    else:
+        old, new = J + 1, J
+    ex = pos[new, 0] - pos[new - 1, 0]
+    ey = pos[new, 1] - pos[new - 1, 1]
+    ln = math.sqrt(ex * ex + ey * ey)
+    return old, new, ex / ln, ey / ln
+
+
+@njit(cache=True)
+def bend_angle(pos, old, new):
+    """Signed angle from string ``old`` to string ``new`` (about the orbit normal), rad."""
+    ax = pos[old, 0] - pos[old - 1, 0]
+    ay = pos[old, 1] - pos[old - 1, 1]
+    bx = pos[new, 0] - pos[new - 1, 0]
+    by = pos[new, 1] - pos[new - 1, 1]
+    return math.atan2(ax * by - ay * bx, ax * bx + ay * by)

@@ -1,0 +1,76 @@
+"""The compiled system: everything a kernel needs about one tether, in one typed tuple.
+
+A ``System`` is built from a ``TetherParams`` by ``tetherlib.model.system.build_system`` (the
+only place where option strings become the integer codes below). Kernels take it instead of
+rows of scalars, so a new string model or a new force on the crawler is a kernel module plus its
+fields here, not a change of every signature. It is a ``NamedTuple``: numba passes it to
+compiled functions as a typed tuple, and Python code reads its fields by name.
+
+State layout shared by every kernel: ``Y`` of shape (2M, 2), M = N + 1, in the Hill frame of the
+reference circular orbit (origin on the reference orbit, X radially outward, Y along the
+reference orbital velocity, axes rotating at the orbital rate n). Rows 0..N-1 are the positions
+of tether particles 0 (mother) .. N-1 (subsatellite), row N the crawler, rows M..2M-1 the
+velocities in the same order. ``k`` is the string carrying the crawler (1..N-1; 0: no crawler).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+# gravity models
+GRAV_EXACT = 0  #: point-Earth inverse-square gravity, as a cancellation-free difference
+GRAV_LINEAR = 1  #: linearised gravity gradient (Hill / Clohessy-Wiltshire)
+
+# joint-crossing maps
+CROSS_ELASTIC = 0  #: internal impulse keeping kinetic energy and momentum
+CROSS_PLASTIC = 1  #: the same impulse with the momentum-keeping, energy-losing speed
+CROSS_PAPER = 2  #: the paper's Eqs. 14-15 as printed, then a projection
+
+# tether models
+TETHER_RIGID = 0  #: massless rigid strings (bilateral constraints)
+
+
+class System(NamedTuple):
+    """Inputs of the compiled kernels for one tether (SI units throughout).
+
+    Attributes
+    ----------
+    m : ndarray (M,)
+        Masses, kg: tether particles 0..N-1, then the crawler (0 when there is none).
+    minv : ndarray (M,)
+        Inverse masses, 1/kg; an absent crawler keeps a finite value that nothing uses.
+    Lc : float
+        String length L/(N-1), m.
+    n, mu, R0 : float
+        Orbital rate of the reference orbit (rad/s), gravitational parameter (m^3/s^2) and
+        reference orbit radius (m).
+    gravity, crossing, tether : int
+        Codes of the gravity model, the joint-crossing map and the tether model (above).
+    ws : ndarray (5, N-1)
+        Work arrays of the multiplier solve (tridiagonal, border, Thomas sweep).
+    lam : ndarray (N,)
+        Multipliers of the last solve: strings 1..N-1, then the crawler.
+    """
+
+    m: np.ndarray
+    minv: np.ndarray
+    Lc: float
+    n: float
+    mu: float
+    R0: float
+    gravity: int
+    crossing: int
+    tether: int
+    ws: np.ndarray
+    lam: np.ndarray
+
+    @property
+    def n_particles(self) -> int:
+        """Particles N, end bodies included."""
+        return self.m.shape[0] - 1
+
+
+def workspace(n_particles: int) -> tuple[np.ndarray, np.ndarray]:
+    """Fresh work arrays for ``n_particles``: ``ws`` of shape (5, N-1) and ``lam`` of length N."""
+    return np.zeros((5, max(n_particles - 1, 1))), np.zeros(n_particles)

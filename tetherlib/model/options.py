@@ -1,0 +1,51 @@
+"""Every option of the model and of a run, defined once: choices, their meaning, the defaults.
+
+``TetherParams`` validates against these, ``build_system`` turns them into kernel codes, and the
+command lines and widgets read their choices and defaults from here.
+"""
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+Lumping = Literal["paper", "conserve"]
+Gravity = Literal["exact", "linear"]
+Crossing = Literal["elastic", "plastic", "paper"]
+
+#: option field -> {choice: meaning}; the first choice is the default
+OPTIONS: dict[str, dict[str, str]] = {
+    "lumping": {
+        "paper": "interior particles rho*Lc, end bodies exactly m_0 and m_{N-1} (Table 1 literally)",
+        "conserve": "end bodies get rho*Lc/2 more: total mass m_0 + m_{N-1} + rho*L for every N",
+    },
+    "gravity": {
+        "exact": "point-Earth inverse-square gravity on every body",
+        "linear": "linearised gravity gradient (Hill / Clohessy-Wiltshire) about the reference orbit",
+    },
+    "crossing": {
+        "elastic": "internal impulse that keeps kinetic energy and momentum (the paper's principle)",
+        "plastic": "the same impulse keeping momentum only (energy is lost; the crawler may stick)",
+        "paper": "the paper's Eqs. 14-15 as printed, then a projection onto the new constraints",
+    },
+}
+_TYPES = {"lumping": Lumping, "gravity": Gravity, "crossing": Crossing}
+assert all(tuple(OPTIONS[k]) == get_args(t) for k, t in _TYPES.items())
+
+
+def choices(field: str) -> tuple[str, ...]:
+    """The allowed values of an option field, the default first."""
+    return tuple(OPTIONS[field])
+
+
+def default(field: str) -> str:
+    """The default value of an option field."""
+    return next(iter(OPTIONS[field]))
+
+
+# -- run settings: the defaults of ``simulate`` (and of everything that runs it) ---------------
+T_END = 20000.0  #: s, when a run stops if the crawler has not reached an end body
+DT_OUT = 10.0  #: s, spacing of the uniform output grid
+RTOL = 1e-11  #: relative tolerance of the integrator
+ATOL = 1e-9  #: m on positions (atol * n in m/s on velocities)
+PROJ_TOL = 1e-10  #: m, constraint residual above which the state is projected back
+MAX_STEPS = 5_000_000  #: step budget of one run
+WITHIN = 100.0  #: m, "first within WITHIN of the end body", the well-conditioned climb time

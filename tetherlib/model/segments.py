@@ -1,0 +1,141 @@
+"""The segment driver: integrate with the crawler on one string, cross the joint, repeat.
+
+One protocol for every integrator (the compiled DOP853 of ``simulate``, scipy's ``solve_ivp``
+in ``tetherlib.reference.scipy_driver``): an integrator advances the state until the crawler
+reaches an end of its string, t_stop, a failure or an interruption, and stores its own output
+samples; the driver crosses joints in time order, ends the run at an end body, and keeps a log
+of the events (crossings, the arrival, the failure) with the state at each.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core import integrator as ci
+from ..core.crossing import STUCK, cross_joint
+from ..core.geometry import bend_angle, joint_geometry
+from ..core.system import System
+from . import invariants as inv
+
+#: status of an integrator that stopped because the user interrupted the run
+INTERRUPTED = -100
+
+
+@dataclass
+class Outcome:
+    """Where an integrator stopped: a status of ``tetherlib.core.integrator`` (or INTERRUPTED),
+    the time (s) and the state there, and a message for a failure."""
+
+    status: int
+    t: float
+    Y: np.ndarray
+    message: str = ""
+
+
+#: integrate(t, Y, k, t_stop) -> Outcome, the crawler on string k (0: none)
+Integrate = Callable[[float, np.ndarray, int, float], Outcome]
+
+
+@dataclass
+class RunLog:
+    """What the driver saw: event samples, crossings, how and when the run ended."""
+
+    t: list = field(default_factory=list)
+    Y: list = field(default_factory=list)
+    k: list = field(default_factory=list)
+    crossings: list = field(default_factory=list)
+    end: str = "t_end"
+    t_final: float = 0.0
+    failure: str | None = None
+
+    def sample(self, t: float, Y: np.ndarray, k: int) -> None:
+        self.t.append(t)
+        self.Y.append(Y.copy())
+        self.k.append(k)
+
+
+def crossing_record(t, J, forward, pre, post, sys: System, bend, sdot_before, sdot_after) -> tuple:
+    """One row of ``tetherlib.model.result.CROSSING_DTYPE`` for a crossing from ``pre`` to ``post``."""
+    m, n, R0 = sys.m, sys.n, sys.R0
+    dke = float(inv.kinetic_energy(post, m, n, R0) - inv.kinetic_energy(pre, m, n, R0))
+    dp = float(np.linalg.norm(inv.linear_momentum(post, m, n) - inv.linear_momentum(pre, m, n)))
+    dh = float(inv.angular_momentum(post, m, n, R0) - inv.angular_momentum(pre, m, n, R0))
+    return (t, J, 1 if forward else -1, bend, sdot_before, sdot_after, dke, dp, dh)
+
+
+def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: Integrate,
+                 crossing_name: str = "elastic", joined: str | None = None) -> RunLog:
+    """Run from (t = 0, Y, k) to an end body, ``t_end``, a stuck crawler or a failure.
+
+    Parameters
+    ----------
+    sys : System
+    Y : ndarray (2M, 2)
+        Initial state (not modified).
+    k : int
+        Initial string of the crawler (0: no crawler).
+    t_end : float
+        Time the run stops at, s.
+    integrate : callable
+        ``integrate(t, Y, k, t_stop) -> Outcome``.
+    crossing_name : str
+        Name of the crossing map, for messages.
+    joined : str or None
+        The end body the crawler joins at t = 0 (the run then ends at once).
+
+    Returns
+    -------
+    RunLog
+        ``end`` is ``mother``, ``subsatellite``, ``t_end``, ``stuck`` (the crossing map left
+        the crawler no speed past a joint: it stays there), ``interrupted`` or ``failed``.
+    """
+    N = sys.m.shape[0] - 1
+    M = N + 1
+    log = RunLog()
+    log.sample(0.0, Y, k)
+    t = 0.0
+    Y = Y.copy()
+    if joined is not None:
+        log.end = joined
+        return log
+    while True:
+        out = integrate(t, Y, k, t_end)
+        t, Y = out.t, out.Y
+        if out.status == INTERRUPTED:
+            log.end, log.failure = "interrupted", f"interrupted by the user at t = {t:.6g} s"
+            log.sample(t, Y, k)
+            break
+        if out.status < 0:
+            log.end = "failed"
+            log.failure = f"integration stopped at t = {t:.6g} s (string {k}): {out.message}"
+            log.sample(t, Y, k)
+            break
+        if out.status == ci.REACHED_T_STOP:
+            break
+        forward = out.status == ci.EVENT_FORWARD
+        J = k if forward else k - 1
+        if J == N - 1 or J == 0:
+            log.end = "subsatellite" if J == N - 1 else "mother"
+            log.sample(t, Y, k)
+            break
+        pre = Y.copy()
+        old, new, _, _ = joint_geometry(Y[:M], J, forward)
+        bend = bend_angle(Y[:M], old, new)
+        u = Y[2 * M - 1] - Y[M + J]
+        d_old = Y[old] - Y[old - 1]
+        sdot_before = float(np.dot(u, d_old) / np.linalg.norm(d_old))
+        k_new, sdot_after, status = cross_joint(t, Y, J, forward, sys)
+        if status == STUCK:
+            log.end = "failed"
+            log.failure = (f"at t = {t:.6g} s the {crossing_name} map left the crawler no speed "
+                           f"past joint {J} (sdot after = {sdot_after:.3e} m/s)")
+            k = k_new
+            log.sample(t, Y, k)
+            break
+        k = k_new
+        log.crossings.append(crossing_record(t, J, forward, pre, Y, sys, bend, sdot_before, sdot_after))
+        log.sample(t, Y, k)
+    log.t_final = float(t)
+    return log

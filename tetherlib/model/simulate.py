@@ -1,0 +1,272 @@
+"""``simulate``: validate, build the system, run the segments, collect the result."""
+from __future__ import annotations
+
+import math
+import signal
+import threading
+import time
+
+import numpy as np
+
+from ..core import integrator as ci
+from ..core.dynamics import diagnose, residual
+from ..core.geometry import crawler_sigma
+from . import invariants as inv
+from . import options as opt
+from .initial import check_s0, starting_string, straight_state
+from .params import MAST, TetherParams, _check_positive
+from .result import CROSSING_DTYPE, SimulationError, SimulationInterrupted, SimulationResult
+from .segments import INTERRUPTED, Outcome, RunLog, run_segments
+from .system import build_system
+
+#: default limit on the memory a run's output may take, bytes (``max_output_bytes``)
+MAX_OUTPUT_BYTES = 2 * 2**30
+
+
+def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float = opt.T_END,
+             dt_out: float = opt.DT_OUT, *, rtol: float = opt.RTOL, atol: float = opt.ATOL,
+             max_step: float | None = None, proj_tol: float = opt.PROJ_TOL,
+             max_steps: int = opt.MAX_STEPS, progress: bool = False,
+             initial: tuple[np.ndarray, int] | None = None,
+             max_output_bytes: float = MAX_OUTPUT_BYTES) -> SimulationResult:
+    """Simulate the tether and crawler from the straight equilibrium (``docs/model.md``).
+
+    Parameters
+    ----------
+    params : TetherParams
+        The system (default: Table 1, 101 particles).
+    S0 : float or None
+        Crawler's initial arc length from the mother, m, 0 <= S0 <= L; None: no crawler.
+    t_end : float
+        Time the run stops at if the crawler has not reached an end body, s (> 0).
+    dt_out : float
+        Spacing of the uniform output grid, s (> 0). Crossing and arrival times are added.
+    rtol : float
+        Relative tolerance of the integrator (local error per step), 1e-14 <= rtol.
+    atol : float
+        Absolute tolerance on positions, m; on velocities atol * n, m/s.
+    max_step : float or None
+        Largest step, s (default: no limit beyond t_end).
+    proj_tol : float
+        Constraint residual (m) above which the state is projected back after a step.
+    max_steps : int
+        Step budget; when it runs out the run fails (with its partial result kept).
+    progress : bool
+        Show a tqdm progress bar over simulated time.
+    initial : (Y0, k0) or None
+        Start from this Hill-frame state instead of the straight equilibrium: ``Y0`` of shape
+        (2(N+1), 2) as in ``SimulationResult.Y`` and the crawler's string ``k0`` (0: no
+        crawler). It must satisfy the constraints to 1e-8 m; S0 must then be None.
+    max_output_bytes : float
+        Refuse a run whose output arrays would take more memory than this, bytes (default 2 GiB).
+
+    Returns
+    -------
+    SimulationResult
+        ``end`` says how the run ended: ``mother`` or ``subsatellite`` (arrival), ``t_end``.
+
+    Raises
+    ------
+    ValueError
+        A parameter is out of range (the message names it, its value and what is allowed), or
+        the output would not fit in ``max_output_bytes``; raised before anything is computed.
+    SimulationError
+        The integration failed; ``err.result`` holds everything up to the failure.
+    SimulationInterrupted
+        Ctrl-C (SIGINT) during the run, a ``KeyboardInterrupt``; ``err.result`` holds the
+        partial result.
+    """
+    run = _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_steps,
+                    max_output_bytes, initial)
+    wall0 = time.perf_counter()
+    sys = build_system(params, with_crawler=run["k"] > 0)
+    ctl = ci.Control(run["rtol"], run["atol"], run["atol"] * sys.n, run["max_step"], run["proj_tol"])
+    stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"])
+    with _SigintFlag() as flag:
+        stepper.interrupted = flag
+        try:
+            log = run_segments(sys, run["Y"], run["k"], run["t_end"], stepper,
+                               crossing_name=params.crossing, joined=run["joined"])
+        finally:
+            stepper.close()
+    stepper.stats["wall_time"] = time.perf_counter() - wall0
+    result = _collect(params, run["S0"], sys, stepper, log)
+    if log.end == "interrupted":
+        raise SimulationInterrupted(log.failure + "; the partial result is on this exception's .result", result)
+    if log.failure is not None:
+        raise SimulationError(log.failure + "; the partial result is on this exception's .result", result)
+    return result
+
+
+def output_grid(t_end: float, dt_out: float) -> np.ndarray:
+    """Output times of a run, s: every multiple of dt_out below t_end, then t_end."""
+    grid = np.arange(1, int(math.floor(t_end / dt_out)) + 1) * dt_out
+    grid = grid[grid < t_end]
+    return np.append(grid, t_end)
+
+
+def output_bytes(n_particles: int, t_end: float, dt_out: float) -> float:
+    """Memory (bytes) the output arrays of a run take at least, for the size check."""
+    samples = math.floor(t_end / dt_out) + 2.0
+    M = n_particles + 1
+    # states (2M x 2), tensions (N-1) and ~8 per-sample scalars, twice: collected, then ordered
+    return 2.0 * samples * 8.0 * (4 * M + (n_particles - 1) + 8)
+
+
+def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_steps,
+              max_output_bytes, initial) -> dict:
+    if not isinstance(params, TetherParams):
+        raise ValueError(f"params={params!r} is not a TetherParams")
+    if S0 is not None:
+        S0 = check_s0(params, S0)
+    t_end = _check_positive("t_end", t_end)
+    dt_out = _check_positive("dt_out", dt_out)
+    rtol = _check_positive("rtol", rtol)
+    atol = _check_positive("atol", atol)
+    proj_tol = _check_positive("proj_tol", proj_tol)
+    max_step = t_end if max_step is None else _check_positive("max_step", max_step)
+    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+        raise ValueError(f"max_steps={max_steps!r} must be an integer >= 1")
+    if rtol < 1e-14:
+        raise ValueError(f"rtol={rtol!r} is below what double precision can deliver; use >= 1e-14")
+    limit = _check_positive("max_output_bytes", max_output_bytes)
+    need = output_bytes(params.n_particles, t_end, dt_out)
+    if need > limit:
+        raise ValueError(
+            f"t_end={t_end:g} s with dt_out={dt_out:g} s and n_particles={params.n_particles} needs "
+            f"~{need / 2**30:.3g} GiB of output, above the limit max_output_bytes={limit / 2**30:.3g} GiB; "
+            "raise dt_out, lower t_end or N, or raise max_output_bytes")
+    N = params.n_particles
+    if initial is not None:
+        Y, k = _check_initial(params, S0, initial)
+        joined = None
+        if k > 0:
+            S0 = float((k - 1) * params.string_length + crawler_sigma(Y[: N + 1], k))
+    else:
+        Y = straight_state(params, S0)
+        k, joined = (0, None) if S0 is None else starting_string(params, S0, Y)
+    return {"S0": S0, "t_end": t_end, "rtol": rtol, "atol": atol, "proj_tol": proj_tol,
+            "max_step": max_step, "max_steps": int(max_steps), "grid": output_grid(t_end, dt_out),
+            "Y": Y, "k": int(k), "joined": joined}
+
+
+def _check_initial(params: TetherParams, S0, initial) -> tuple[np.ndarray, int]:
+    if S0 is not None:
+        raise ValueError(f"S0={S0!r} with initial=...: give one of them (S0=None with an initial state)")
+    try:
+        Y0, k0 = initial
+        Y0 = np.array(Y0, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("initial must be a pair (Y0, k0): Y0 of shape (2(N+1), 2), k0 an int") from None
+    N = params.n_particles
+    if Y0.shape != (2 * (N + 1), 2) or not np.all(np.isfinite(Y0)):
+        raise ValueError(f"initial Y0 has shape {Y0.shape}; a finite array of shape {(2 * (N + 1), 2)} is required")
+    if isinstance(k0, bool) or not isinstance(k0, (int, np.integer)) or not 0 <= k0 <= N - 1:
+        raise ValueError(f"initial k0={k0!r} must be an integer string index in 0..{N - 1} (0: no crawler)")
+    res = residual(Y0, int(k0), build_system(params))
+    if res > 1e-8:
+        raise ValueError(f"initial Y0 violates the constraints by {res:.3e} m; at most 1e-8 m is allowed")
+    if k0 > 0:
+        sig = crawler_sigma(Y0[: N + 1], int(k0))
+        if not -1e-9 <= sig <= params.string_length + 1e-9:
+            raise ValueError(f"initial crawler sigma={sig!r} m is off string {k0} (0..{params.string_length} m)")
+    return Y0, int(k0)
+
+
+class _SigintFlag:
+    """While active (main thread only), Ctrl-C sets a flag instead of raising inside a kernel."""
+
+    def __init__(self):
+        self.set = False
+        self._old = None
+
+    def _handler(self, signum, frame):
+        self.set = True
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            try:
+                self._old = signal.signal(signal.SIGINT, self._handler)
+            except ValueError:  # not the main interpreter's thread (e.g. some embedders)
+                self._old = None
+        return self
+
+    def __exit__(self, *exc):
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+        return False
+
+
+class _CompiledIntegrator:
+    """``integrate(t, Y, k, t_stop)`` of the segment driver on the compiled DOP853.
+
+    Output samples go straight into the preallocated grid. A segment runs in chunks of steps
+    (under a second of wall time each) so that Ctrl-C and the progress bar are served between
+    chunks; chunking changes no number (the integrator restarts from the same state and step).
+    """
+
+    def __init__(self, sys, ctl, grid, max_steps, progress):
+        M = sys.minv.shape[0]
+        self.sys, self.ctl, self.grid, self.max_steps = sys, ctl, grid, max_steps
+        self.out_Y = np.zeros((grid.size, 2 * M, 2))
+        self.grid_k = np.zeros(grid.size, dtype=np.int64)
+        self.i_out, self.h = 0, 0.0
+        self.chunk = max(200, int(2_000_000 // M))
+        self.stats = {"steps": 0, "rhs_evaluations": 0, "projections": 0, "segments": 0}
+        self.max_residual = 0.0
+        self.interrupted = None
+        self.bar = None
+        if progress:
+            from tqdm.auto import tqdm
+            self.bar = tqdm(total=float(progress), unit="s", desc="simulate", leave=False)
+
+    def __call__(self, t, Y, k, t_stop) -> Outcome:
+        self.stats["segments"] += 1
+        self.max_residual = max(self.max_residual, residual(Y, k, self.sys))
+        while True:
+            left = self.max_steps - self.stats["steps"]
+            seg = ci.integrate_segment(t, Y, t_stop, self.h, k, self.sys, self.ctl,
+                                       min(self.chunk, left), self.grid, self.out_Y, self.i_out)
+            self.grid_k[self.i_out:seg.i_out] = k
+            self.i_out, self.h = seg.i_out, seg.h
+            self.stats["steps"] += seg.n_steps
+            self.stats["rhs_evaluations"] += seg.n_rhs
+            self.stats["projections"] += seg.n_proj
+            self.max_residual = max(self.max_residual, seg.max_residual)
+            if self.bar is not None:
+                self.bar.update(seg.t - t)
+            t, Y = seg.t, seg.Y
+            if self.interrupted is not None and self.interrupted.set:
+                return Outcome(INTERRUPTED, t, Y)
+            if seg.status != ci.FAIL_MAX_STEPS or self.stats["steps"] >= self.max_steps:
+                return Outcome(seg.status, t, Y, ci.STATUS_TEXT.get(seg.status, ""))
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _collect(params: TetherParams, S0, sys, stepper: _CompiledIntegrator, log: RunLog) -> SimulationResult:
+    """Merge the grid samples reached with the event samples, in time order, and diagnose them."""
+    n_grid = stepper.i_out
+    ts = np.concatenate([stepper.grid[:n_grid], np.asarray(log.t)])
+    Ys = np.concatenate([stepper.out_Y[:n_grid], np.asarray(log.Y)])
+    ks = np.concatenate([stepper.grid_k[:n_grid], np.asarray(log.k, dtype=np.int64)])
+    is_ev = np.concatenate([np.zeros(n_grid, bool), np.ones(len(log.t), bool)])
+    is_ev[n_grid] = False  # t = 0 is the initial state, not an event
+    order = np.argsort(ts, kind="stable")
+    ts, Ys, ks, is_ev = ts[order], Ys[order], ks[order], is_ev[order]
+    N = params.n_particles
+    tension = np.zeros((ts.size, N - 1))
+    sigma = np.zeros(ts.size)
+    res = np.zeros(ts.size)
+    diagnose(ts, Ys, ks, sys, tension, sigma, res)
+    Lc = params.string_length
+    s_arc = np.where(ks > 0, (ks - 1) * Lc + sigma, np.nan)
+    m, n, mu, R0 = sys.m, sys.n, sys.mu, sys.R0
+    return SimulationResult(
+        params=params, S0=S0, t=ts, Y=Ys, k=ks, sigma=sigma, s=s_arc, tension=tension,
+        energy=inv.energy(Ys, m, n, mu, R0), angular_momentum=inv.angular_momentum(Ys, m, n, R0),
+        jacobi=inv.jacobi_linear(Ys, m, n), residual=res,
+        is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE),
+        end=log.end, t_final=log.t_final, max_residual=float(stepper.max_residual), stats=stepper.stats)

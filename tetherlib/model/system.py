@@ -1,0 +1,46 @@
+"""``build_system``: a ``TetherParams`` turned into the compiled kernels' ``System``.
+
+This is the one place where option strings become kernel codes and where the inverse masses,
+lengths and work arrays are made.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core import system as cs
+from .params import TetherParams
+
+#: option field -> {choice: kernel code}
+CODES = {
+    "gravity": {"exact": cs.GRAV_EXACT, "linear": cs.GRAV_LINEAR},
+    "crossing": {"elastic": cs.CROSS_ELASTIC, "plastic": cs.CROSS_PLASTIC, "paper": cs.CROSS_PAPER},
+}
+
+
+def build_system(params: TetherParams, with_crawler: bool = True) -> cs.System:
+    """The kernels' view of ``params``.
+
+    Parameters
+    ----------
+    params : TetherParams
+    with_crawler : bool
+        False: the crawler's slot has mass 0 (a run without a crawler); its inverse mass stays
+        finite, and no constraint or force ever touches it.
+
+    Returns
+    -------
+    tetherlib.core.system.System
+    """
+    if not isinstance(params, TetherParams):
+        raise ValueError(f"params={params!r} is not a TetherParams")
+    m = np.append(np.asarray(params.tether_masses, dtype=float),
+                  params.m_crawler if with_crawler else 0.0)
+    minv = np.zeros_like(m)
+    minv[:-1] = 1.0 / m[:-1]
+    minv[-1] = 1.0 / params.m_crawler
+    ws, lam = cs.workspace(params.n_particles)
+    return cs.System(
+        m=m, minv=minv, Lc=float(params.string_length), n=float(params.mean_motion),
+        mu=float(params.mu), R0=float(params.orbit_radius),
+        gravity=CODES["gravity"][params.gravity], crossing=CODES["crossing"][params.crossing],
+        tether=cs.TETHER_RIGID, ws=ws, lam=lam)
