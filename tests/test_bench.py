@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from tetherlib import bench, costs
+from tetherlib.apps import bench, costs
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +63,7 @@ def test_bad_repetitions():
 
 
 def test_import_is_cheap():
-    code = ("import sys, tetherlib; before = set(sys.modules); import tetherlib.bench; "
+    code = ("import sys, tetherlib; before = set(sys.modules); import tetherlib.apps.bench; "
             "print(sorted(m for m in set(sys.modules) - before if m.startswith(('scipy', 'tetherlib'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.stdout.strip() == "['tetherlib.bench']"
+    assert out.stdout.strip() == "['tetherlib.apps', 'tetherlib.apps.bench']"

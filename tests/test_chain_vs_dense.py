@@ -2,23 +2,21 @@
 import numpy as np
 import pytest
 
-from tetherlib import MAST
-from tetherlib.chain import constrained_accel, residual, workspace
-from tetherlib.dense import accelerations as dense_accelerations
-from tetherlib.initial import system_arrays
+from tetherlib import MAST, build_system
+from tetherlib.core.dynamics import residual, rhs
+from tetherlib.reference.dense import accelerations as dense_accelerations
 from helpers import random_consistent_state
+
+GRAVITY = {0: "exact", 1: "linear"}
 
 
 def _both(params, Y, k, grav, method="kkt"):
-    m, minv = system_arrays(params, with_crawler=k > 0)
-    M = minv.size
-    ws, lam = workspace(params.n_particles)
-    acc = np.zeros((M, 2))
-    constrained_accel(Y[:M], Y[M:], minv, k, params.mean_motion, params.mu, params.orbit_radius,
-                      grav, acc, lam, ws)
-    ad, ld = dense_accelerations(Y[:M], Y[M:], minv, k, params.mean_motion, params.mu,
-                                 params.orbit_radius, grav, method=method)
-    return acc, lam, ad, ld
+    sys = build_system(params.with_(gravity=GRAVITY[grav]), with_crawler=k > 0)
+    M = sys.minv.size
+    F = np.zeros((2 * M, 2))
+    rhs(0.0, Y, F, k, sys)
+    ad, ld = dense_accelerations(Y[:M], Y[M:], k, sys, method=method)
+    return F[M:], sys.lam.copy(), ad, ld
 
 
 @pytest.mark.parametrize("N", [3, 4, 5, 6, 8, 11, 16, 21])
@@ -29,7 +27,7 @@ def test_production_matches_dense_oracle(N, grav):
     for trial in range(4):
         k = [1, N - 1, None, None][trial]
         Y, k = random_consistent_state(rng, N, p.string_length, k=k)
-        assert residual(Y[: N + 1], k, p.string_length) < 1e-9
+        assert residual(Y, k, build_system(p)) < 1e-9
         acc, lam, ad, ld = _both(p, Y, k, grav)
         assert np.linalg.norm(acc - ad) <= 1e-9 * np.linalg.norm(ad)
         assert np.linalg.norm(lam - ld) <= 1e-9 * np.linalg.norm(ld)

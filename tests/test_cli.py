@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tetherlib import MAST_6, SimulationResult, simulate
-from tetherlib.cli import main
+from tetherlib.apps.cli import main
 
 KEYS = {"arrival_time", "arrival_end", "t_final", "crossings", "neutral_point", "samples", "energy_drift",
         "angular_momentum_drift", "max_constraint_residual", "min_tension", "wall_time"}

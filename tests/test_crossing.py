@@ -2,11 +2,10 @@
 import numpy as np
 import pytest
 
-from tetherlib import MAST
-from tetherlib import invariants as inv
-from tetherlib.chain import jacobian_times, project_velocities, workspace
-from tetherlib.crossing import ELASTIC, PAPER, PLASTIC, cross_joint
-from tetherlib.initial import system_arrays
+from tetherlib import MAST, build_system
+from tetherlib.core.crossing import CROSSED, cross_joint
+from tetherlib.core.rigid import jacobian_times, project_velocities
+from tetherlib.model import invariants as inv
 from helpers import random_consistent_state
 
 
@@ -39,14 +38,14 @@ def _constraints_ok(Y, k, M, tol):
 def test_elastic_conserves_energy_and_momenta(N, J, forward):
     rng = np.random.default_rng(N * 100 + J)
     p = MAST.with_(n_particles=N)
-    m, minv = system_arrays(p)
+    sys = build_system(p)
+    m = sys.m
     Y, k = _at_joint(rng, N, J, forward, p)
     M = N + 1
     before = _invariants(Y, m, p)
-    ws, lam = workspace(N)
-    new, sdot, status = cross_joint(Y[:M], Y[M:], minv, J, forward, ELASTIC, ws, lam)
+    new, sdot, status = cross_joint(0.0, Y, J, forward, sys)
     after = _invariants(Y, m, p)
-    assert status == 0 and new == (J + 1 if forward else J)
+    assert status == CROSSED and new == (J + 1 if forward else J)
     scale_e = m.sum() * 0.3**2
     assert abs(after[0] - before[0]) < 1e-12 * scale_e + 1e-9  # J, the KE offset is ~1e4 J
     assert np.max(np.abs(after[1] - before[1])) < 1e-11
@@ -63,18 +62,18 @@ def test_elastic_conserves_energy_and_momenta(N, J, forward):
 @pytest.mark.parametrize("N,J,forward", [(6, 2, True), (21, 7, False), (51, 30, True)])
 def test_plastic_never_gains_energy_and_equals_projection(N, J, forward):
     rng = np.random.default_rng(J)
-    p = MAST.with_(n_particles=N)
-    m, minv = system_arrays(p)
+    p = MAST.with_(n_particles=N, crossing="plastic")
+    sys = build_system(p)
+    m = sys.m
     Y, k = _at_joint(rng, N, J, forward, p)
     M = N + 1
     new = J + 1 if forward else J
     Yp = Y.copy()
-    ws, lam = workspace(N)
-    cross_joint(Yp[:M], Yp[M:], minv, J, forward, PLASTIC, ws, lam)
+    cross_joint(0.0, Yp, J, forward, sys)
     # the mass-weighted projection onto the new constraints is the perfectly plastic impulse
     Yq = Y.copy()
     Yq[N] = Yq[J]
-    project_velocities(Yq[:M], Yq[M:], minv, new, ws, lam)
+    project_velocities(Yq[:M], Yq[M:], new, sys)
     assert np.max(np.abs(Yp[M:] - Yq[M:])) < 1e-12
     ke0 = inv.kinetic_energy(Y, m, p.mean_motion, p.orbit_radius)
     ke1 = inv.kinetic_energy(Yp, m, p.mean_motion, p.orbit_radius)
@@ -85,31 +84,29 @@ def test_plastic_never_gains_energy_and_equals_projection(N, J, forward):
 def test_elastic_on_straight_tether_keeps_speed():
     # no bend: the elastic and plastic maps leave the motion unchanged
     p = MAST.with_(n_particles=6)
-    m, minv = system_arrays(p)
     N, M = 6, 7
     Y = np.zeros((2 * M, 2))
     Y[:N, 0] = -200.0 * np.arange(N)
     Y[N, 0] = -400.0
     Y[M + N, 0] = -0.2
-    ws, lam = workspace(N)
-    for mode in (ELASTIC, PLASTIC):
+    for mode in ("elastic", "plastic"):
         Z = Y.copy()
-        cross_joint(Z[:M], Z[M:], minv, 2, True, mode, ws, lam)
+        cross_joint(0.0, Z, 2, True, build_system(p.with_(crossing=mode)))
         assert np.max(np.abs(Z[M:] - Y[M:])) < 1e-15
 
 
 def test_paper_map_keeps_constraints_and_reports_changes():
     rng = np.random.default_rng(5)
     N = 6
-    p = MAST.with_(n_particles=N)
-    m, minv = system_arrays(p)
+    p = MAST.with_(n_particles=N, crossing="paper")
+    sys = build_system(p)
+    m = sys.m
     Y, k = _at_joint(rng, N, 2, True, p)
     M = N + 1
     before = _invariants(Y, m, p)
-    ws, lam = workspace(N)
-    new, sdot, status = cross_joint(Y[:M], Y[M:], minv, 2, True, PAPER, ws, lam)
+    new, sdot, status = cross_joint(0.0, Y, 2, True, sys)
     after = _invariants(Y, m, p)
-    assert new == 3 and status == 0
+    assert new == 3 and status == CROSSED
     assert _constraints_ok(Y, new, M, 1e-12)
     assert np.max(np.abs(after[1] - before[1])) < 1e-11  # momentum is held by construction
     assert after[0] != before[0]  # energy is not conserved by Eqs. 14-15 + projection

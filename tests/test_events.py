@@ -1,12 +1,12 @@
-"""Joint events and the scipy form of the problem (tetherlib.events)."""
+"""Joint events and the scipy form of the problem (tetherlib.reference.scipy_driver)."""
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 import tetherlib as tl
-from tetherlib.events import (JointEvent, atol_vector, dense_rhs_factory, joint_events, scipy_rhs,
-                              scipy_simulate)
-from tetherlib.initial import starting_string, straight_state
+from tetherlib.model.initial import starting_string, straight_state
+from tetherlib.reference.scipy_driver import (JointEvent, atol_vector, dense_rhs_factory, joint_events,
+                                              scipy_rhs, scipy_simulate)
 from helpers import random_consistent_state
 
 P6 = tl.MAST_6
@@ -130,11 +130,13 @@ def test_scipy_driver_reproduces_simulate(dt_out):
     # dt_out = 1000 s leaves the segment after the crossing (1193 s to 1623 s) with no output
     r = tl.simulate(P6, 650.0, t_end=3000.0)
     s = scipy_simulate(P6, 650.0, 3000.0, dt_out=dt_out)
-    assert s["end"] == r.end == "subsatellite"
-    assert [c[1] for c in s["crossings"]] == list(r.crossings["joint"])
-    assert np.allclose([c[0] for c in s["crossings"]], r.crossings["t"], rtol=0, atol=1e-6)
-    assert s["t_final"] == pytest.approx(r.t_final, abs=1e-6)
-    assert s["energy_drift"] < 1e-8 and s["max_residual"] < 1e-8
+    assert s.end == r.end == "subsatellite"
+    assert list(s.crossings["joint"]) == list(r.crossings["joint"])
+    assert np.allclose(s.crossings["t"], r.crossings["t"], rtol=0, atol=1e-6)
+    assert s.t_final == pytest.approx(r.t_final, abs=1e-6)
+    assert s.energy_drift < 1e-8 and s.max_residual < 1e-8
+    # one driver, one result type: the samples are on the same grid, in time order
+    assert np.all(np.diff(s.t) >= 0) and s.t[0] == 0.0 and s.t[-1] == s.t_final
 
 
 def test_scipy_driver_bad_input():

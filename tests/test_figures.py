@@ -12,8 +12,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import tetherlib as tl  # noqa: E402
-from tetherlib import comparison as cmp  # noqa: E402
-from tetherlib import figures as tf  # noqa: E402
+from tetherlib.analysis import paper as cmp  # noqa: E402
+from tetherlib.views import figures as tf  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -114,12 +114,12 @@ def test_motion_summary_coriolis_and_approach(six):
     m = cmp.motion_summary(six)
     # S0 = 650 m is below the neutral point: the crawler sinks, and Coriolis (Y'' = -2n X') sends it to +x
     assert m["crawler_moves"] == "down" and m["x_early"]["crawler"] > 0 and m["coriolis_ok"]
-    t = cmp.approach_time(six, within=100.0)
+    t = six.time_within(100.0)
     i = np.searchsorted(six.t, t)
     # interpolated between the two samples that bracket s = L - 100 m
     assert six.s[i - 1] < 900.0 <= six.s[i]
     assert six.t[i - 1] <= t <= six.t[i]
-    assert cmp.approach_time(six, within=1e-3) <= six.t_final
+    assert six.time_within(1e-3) <= six.t_final
     table = cmp.figure_table(six, "fig4")
     assert "subsatellite" in table and "604.2 m" in table
     stable = cmp.figure_table(six, "fig4", stable=True)
@@ -129,7 +129,7 @@ def test_motion_summary_coriolis_and_approach(six):
 
 
 def test_widgets_resimulate_on_change():
-    from tetherlib import widgets as tw
+    from tetherlib.views import widgets as tw
 
     box = tw.s0_n_explorer("arc_length", params=tl.MAST_6, S0=650.0, t_end=300.0)
     assert box.result().S0 == 650.0

@@ -1,13 +1,13 @@
-"""The compiled DOP853 (tetherlib.integrator) against scipy's solve_ivp DOP853 on the same problem."""
+"""The compiled DOP853 (tetherlib.core.integrator) against scipy's solve_ivp DOP853 on the same problem."""
 import numpy as np
 import pytest
 from scipy.integrate import DOP853, solve_ivp
 
 import tetherlib as tl
-from tetherlib import integrator as ig
-from tetherlib.chain import workspace
-from tetherlib.events import atol_vector, joint_events, scipy_rhs
-from tetherlib.initial import starting_string, straight_state, system_arrays
+from tetherlib import build_system
+from tetherlib.core import integrator as ig
+from tetherlib.model.initial import starting_string, straight_state
+from tetherlib.reference.scipy_driver import atol_vector, joint_events, scipy_rhs
 
 RTOL, ATOL = 1e-11, 1e-9
 NO_PROJECTION = 1e300  # scipy does not project; neither must the compiled run being compared
@@ -21,14 +21,11 @@ def _setup(params, S0):
 
 def _compiled(params, Y, k, t_stop, t_out=(), *, t0=0.0, h0=1.0, proj_tol=NO_PROJECTION,
               max_steps=1_000_000, rtol=RTOL):
-    _, minv = system_arrays(params)
-    ws, lam = workspace(params.n_particles)
+    sys = build_system(params)
     t_out = np.asarray(t_out, dtype=float)
     out_Y = np.zeros((t_out.size,) + Y.shape)
-    n = params.mean_motion
-    ret = ig.integrate_segment(t0, Y.copy(), t_stop, h0, k, minv, params.string_length, n,
-                               params.mu, params.orbit_radius, 0, rtol, ATOL, ATOL * n, t_stop - t0,
-                               proj_tol, max_steps, t_out, out_Y, 0, ig.COEFFS, lam, ws)
+    ctl = ig.Control(rtol, ATOL, ATOL * sys.n, t_stop - t0, proj_tol)
+    ret = ig.integrate_segment(t0, Y.copy(), t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 0)
     return ret, out_Y
 
 
@@ -155,3 +152,16 @@ def test_leaving_a_joint_is_not_an_event():
     assert status == ig.REACHED_T_STOP and t == 50.0
     sigma = np.dot(Yend[N] - Yend[3], Yend[4] - Yend[3]) / p.string_length
     assert 0.0 < sigma < p.string_length
+
+
+def test_vendored_coefficients_are_scipys():
+    # the DOP853 table is vendored from the published method; scipy ships the same numbers
+    from scipy.integrate._ivp import dop853_coefficients as sc
+
+    from tetherlib.core import dop853
+
+    for name in ("C", "A", "B", "E3", "E5", "D"):
+        ours, theirs = getattr(dop853, name), getattr(sc, name)
+        assert ours.shape == theirs.shape and np.array_equal(ours, theirs), name
+    assert (dop853.N_STAGES, dop853.N_STAGES_EXTENDED, dop853.INTERPOLATOR_POWER) == (
+        sc.N_STAGES, sc.N_STAGES_EXTENDED, sc.INTERPOLATOR_POWER)

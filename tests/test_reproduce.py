@@ -5,8 +5,8 @@ import json
 import nbformat
 import pytest
 
-from tetherlib import reproduce
-from tetherlib.cli import main
+from tetherlib.apps import reproduce
+from tetherlib.apps.cli import main
 
 
 def _notebook(path, params_src, body_src):

@@ -6,7 +6,7 @@ import pytest
 
 import tetherlib as tl
 from tetherlib import MAST, MAST_6, SimulationError, SimulationResult, simulate
-from tetherlib.initial import straight_state
+from tetherlib.model.initial import straight_state
 
 SQ3 = math.sqrt(3.0)
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import tetherlib as tl
-from tetherlib import run_checks as rc
-from tetherlib import studies as st
+from tetherlib.analysis import checks as rc
+from tetherlib.analysis import closed_forms as st
 
 
 @pytest.mark.parametrize("N", [2, 6])
@@ -92,8 +92,8 @@ def test_study_plots_return_figures_and_keep_rcparams():
     import matplotlib.pyplot as plt
     from matplotlib.figure import Figure
 
-    from tetherlib import study_plots as sp
-    from tetherlib.sweeps import sweep
+    from tetherlib.views import study_plots as sp
+    from tetherlib.analysis.sweeps import sweep
 
     before = dict(matplotlib.rcParams)
     r = tl.simulate(tl.MAST_6, 600.0)

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from tetherlib.sweeps import case_id, grid, normalise_case, read_records, sweep
+from tetherlib.analysis.sweeps import case_id, grid, normalise_case, read_records, sweep
 
 CASES = grid(n_particles=[6], S0=[590.0, 610.0], t_end=20000.0)
 
@@ -114,9 +114,9 @@ def test_cli_bad_input():
 def test_package_level_sweep_callable():
     # the issue asks for tetherlib.sweep(...); building the CLI (which imports sweep_cli) keeps it
     import tetherlib
-    import tetherlib.cli
+    import tetherlib.apps.cli
 
-    tetherlib.cli.build_parser()
+    tetherlib.apps.cli.build_parser()
     table = tetherlib.sweep(CASES[:1], out=None, executor="serial", progress=False)
     assert table["end"][0] == "mother"
 
@@ -130,3 +130,18 @@ def test_stale_records_are_not_resumed(tmp_path):
     out.write_text(json.dumps(rec) + "\n")
     table = sweep(CASES[:1], out=out, progress=False)
     assert table["arrival_time"][0] > 1000.0
+
+
+@pytest.mark.parametrize("S0", [50.0, 150.0, 590.0, 650.0, 950.0, 1000.0])
+def test_cli_and_sweep_agree_on_the_first_time_within_100m(S0, capsys):
+    # one definition (SimulationResult.time_within): a start already within 100 m counts as 0 s
+    from tetherlib.apps.cli import main
+
+    table = sweep(grid(n_particles=6, S0=S0, dt_out=10.0), out=None, executor="serial", progress=False)
+    assert main(["simulate", "--particles", "6", "--s0", str(S0), "--json", "--sample-every", "500"]) == 0
+    cli = json.loads(capsys.readouterr().out)["first_within_100m"]
+    swept = float(table["t_within_100m"][0])
+    assert cli is not None and np.isfinite(swept)
+    assert cli == swept
+    if S0 in (50.0, 950.0, 1000.0):
+        assert cli == 0.0

@@ -4,26 +4,33 @@ and returns plain numbers or structured arrays for the notebooks to print."""
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
-from .params import TetherParams
+from ..model import options as opt
+from ..model.initial import starting_string, straight_state
+from ..model.params import TetherParams
+from ..model.result import SimulationError
+from ..model.simulate import simulate
+from ..model.system import build_system
+from ..core.dynamics import rhs
+from ..reference import dense
+from .closed_forms import escape_check
 
 
 def tolerance_study(params: TetherParams, S0: float, rtols=(1e-6, 1e-8, 1e-10, 1e-12),
-                    t_end: float = 20000.0) -> np.ndarray:
+                    t_end: float = opt.T_END) -> np.ndarray:
     """Arrival time, crossings, drifts and cost of one case for each integrator rtol.
 
     ``atol`` is set to 100 m * rtol (positions are hundreds of metres). Returns a structured
     array with fields rtol, end, arrival_time (s; NaN if none), n_crossings, energy_drift,
-    max_residual (m), steps, wall_time (s), t_100m (s: when |s - s_n| first reached 100 m,
-    an early-phase marker before the tether folds).
+    max_residual (m), steps, wall_time (s), t_escape_100m (s: when |s - s_n|, the distance from
+    the neutral point, first reached 100 m, an early-phase marker before the tether folds).
     """
-    from .simulate import simulate
-    from .studies import escape_check
-
     dt = [("rtol", "f8"), ("end", "U12"), ("arrival_time", "f8"), ("n_crossings", "i8"),
-          ("energy_drift", "f8"), ("max_residual", "f8"), ("steps", "i8"), ("wall_time", "f8"), ("t_100m", "f8")]
+          ("energy_drift", "f8"), ("max_residual", "f8"), ("steps", "i8"), ("wall_time", "f8"),
+          ("t_escape_100m", "f8")]
     rows = []
     for rtol in rtols:
         r = simulate(params, S0, t_end=t_end, dt_out=50.0, rtol=rtol, atol=100.0 * rtol)
@@ -39,21 +46,16 @@ def dense_agreement(result, n_samples: int = 20) -> dict:
     Evaluated on ``n_samples`` stored states of ``result``; returns the largest differences
     relative to the largest magnitude: {"acc": ..., "lam": ..., "samples": ...}.
     """
-    from .chain import constrained_accel, workspace
-    from .dense import accelerations
-    from .initial import GRAVITY_CODES, system_arrays
-
     p = result.params
-    _, minv = system_arrays(p, with_crawler=result.S0 is not None)
-    M = minv.size
-    ws, lam = workspace(p.n_particles)
-    acc = np.zeros((M, 2))
-    grav = GRAVITY_CODES[p.gravity]
+    sys = build_system(p, with_crawler=result.S0 is not None)
+    M = sys.minv.size
+    F = np.zeros((2 * M, 2))
     da = dl = 0.0
     for i in np.linspace(0, result.t.size - 1, n_samples).astype(int):
-        pos, vel, k = result.Y[i, :M].copy(), result.Y[i, M:].copy(), int(result.k[i])
-        constrained_accel(pos, vel, minv, k, p.mean_motion, p.mu, p.orbit_radius, grav, acc, lam, ws)
-        a2, l2 = accelerations(pos, vel, minv, k, p.mean_motion, p.mu, p.orbit_radius, grav)
+        Y, k = result.Y[i].copy(), int(result.k[i])
+        rhs(float(result.t[i]), Y, F, k, sys)
+        acc, lam = F[M:], sys.lam
+        a2, l2 = dense.accelerations(Y[:M], Y[M:], k, sys)
         nl = p.n_particles if k > 0 else p.n_particles - 1
         da = max(da, float(np.max(np.abs(acc - a2)) / np.max(np.abs(a2))))
         dl = max(dl, float(np.max(np.abs(lam[:nl] - l2[:nl])) / np.max(np.abs(l2[:nl]))))
@@ -63,26 +65,19 @@ def dense_agreement(result, n_samples: int = 20) -> dict:
 def dense_trajectory(params: TetherParams, S0: float, t_end: float, rtol: float = 1e-11) -> dict:
     """Integrate the dense formulation with scipy's DOP853 to t_end (before the first crossing)
     and compare with ``simulate``: the largest position difference (m) and the wall times (s)."""
-    import time
-
     from scipy.integrate import solve_ivp
 
-    from .dense import dense_rhs
-    from .initial import GRAVITY_CODES, starting_string, straight_state, system_arrays
-    from .simulate import simulate
-
-    r = simulate(params, S0, t_end=t_end, dt_out=t_end / 10.0, rtol=rtol, atol=1e-9)
+    r = simulate(params, S0, t_end=t_end, dt_out=t_end / 10.0, rtol=rtol, atol=opt.ATOL)
     if r.n_crossings:
         raise ValueError(f"t_end={t_end!r} s: the crawler crosses a joint before it; choose a "
                          f"t_end before {r.crossings['t'][0]:.0f} s")
-    _, minv = system_arrays(params)
+    sys = build_system(params)
     Y0 = straight_state(params, S0)
     k, _ = starting_string(params, S0, Y0)
-    M = minv.size
-    f = dense_rhs(minv, k, params.mean_motion, params.mu, params.orbit_radius,
-                  GRAVITY_CODES[params.gravity])
+    M = sys.minv.size
+    f = dense.dense_rhs(sys, k)
     w0 = time.perf_counter()
-    sol = solve_ivp(f, (0.0, t_end), Y0.ravel(), method="DOP853", rtol=rtol, atol=1e-9,
+    sol = solve_ivp(f, (0.0, t_end), Y0.ravel(), method="DOP853", rtol=rtol, atol=opt.ATOL,
                     t_eval=r.t[~r.is_event])
     wall = time.perf_counter() - w0
     Yd = sol.y.T.reshape(-1, 2 * M, 2)
@@ -176,19 +171,16 @@ def eq12_check(result, index: int | None = None) -> dict:
     nothing; read literally only the gamma term is left. Returns the relative error
     (max-norm) of that literal reading and of the corrected form (projector times M^-1 Q).
     """
-    from .dense import applied_forces, constraint_jacobian, gamma
-    from .initial import GRAVITY_CODES, system_arrays
-
     p = result.params
     i = result.t.size // 2 if index is None else int(index)
-    m, _ = system_arrays(p, with_crawler=result.S0 is not None)
+    sys = build_system(p, with_crawler=result.S0 is not None)
+    m = sys.m
     M = m.size
     pos, vel, k = result.Y[i, :M], result.Y[i, M:], int(result.k[i])
-    Q = applied_forces(pos, vel, m, p.mean_motion, p.mu, p.orbit_radius,
-                       GRAVITY_CODES[p.gravity]).ravel()
+    Q = dense.applied_forces(pos, vel, m, sys).ravel()
     q, qd = pos.ravel(), vel.ravel()
-    P = constraint_jacobian(q, p.n_particles, k, p.string_length)
-    g = gamma(q, qd, p.n_particles, k, p.string_length)
+    P = dense.constraint_jacobian(q, p.n_particles, k, p.string_length)
+    g = dense.gamma(q, qd, p.n_particles, k, p.string_length)
     Minv = np.diag(np.repeat(1.0 / m, 2))
     A = P @ Minv @ P.T
     nq, nc = q.size, P.shape[0]
@@ -211,9 +203,6 @@ def simulate_or_partial(params: TetherParams, S0, **kwargs):
 
     Returns (result, error) with error "" when the run succeeded.
     """
-    from .result import SimulationError
-    from .simulate import simulate
-
     try:
         return simulate(params, S0, **kwargs), ""
     except SimulationError as err:

@@ -30,50 +30,40 @@ import math
 
 import numpy as np
 
-from .params import TetherParams, _check_positive
+from ..model import options as opt
+from ..model.initial import along_string_accel, straight_state
+from ..model.params import TetherParams, _check_positive
+from ..model.simulate import simulate
+from ..model.system import build_system
 
 SQRT3 = math.sqrt(3.0)
 
 
 # -- libration ------------------------------------------------------------------------------
 
-def libration_run(params: TetherParams, theta0: float = 0.02, t_end: float = 20000.0,
-                  dt_out: float = 10.0, rtol: float = 1e-11) -> tuple[np.ndarray, np.ndarray]:
+def libration_run(params: TetherParams, theta0: float = 0.02, t_end: float = opt.T_END,
+                  dt_out: float = opt.DT_OUT, rtol: float = opt.RTOL) -> tuple[np.ndarray, np.ndarray]:
     """Free libration of the straight tether (no crawler) released tilted by theta0.
 
     The tether starts straight, tilted by ``theta0`` rad from the local vertical toward the
-    flight direction, at rest in the orbiting frame. Returns (t, angle): output times (s) and
-    the angle of the mother-to-subsatellite chord from the local vertical (rad).
+    flight direction, at rest in the orbiting frame. Returns (t, angle): output times (s, every
+    ``dt_out`` up to the last multiple of it not after ``t_end``) and the angle of the
+    mother-to-subsatellite chord from the local vertical (rad).
     """
-    from .chain import workspace
-    from .initial import GRAVITY_CODES, straight_state, system_arrays
-    from .integrator import COEFFS, integrate_segment
-
     t_end = _check_positive("t_end", t_end)
     dt_out = _check_positive("dt_out", dt_out)
     theta0 = float(theta0)
     if not abs(theta0) < 1.0:
         raise ValueError(f"theta0={theta0!r} rad: give a tilt with |theta0| < 1 rad")
     N = params.n_particles
-    M = N + 1
-    _, minv = system_arrays(params, with_crawler=False)
     Y = straight_state(params, None)
     X = Y[:N, 0].copy()
     Y[:N, 0], Y[:N, 1] = X * math.cos(theta0), X * math.sin(theta0)
-    ws, lam = workspace(N)
-    grid = np.arange(1, int(t_end / dt_out) + 1) * dt_out
-    out = np.zeros((grid.size, 2 * M, 2))
-    n = params.mean_motion
-    status, _, _, _, i_out, _, _, _, _ = integrate_segment(
-        0.0, Y, grid[-1], 0.0, 0, minv, params.string_length, n, params.mu, params.orbit_radius,
-        GRAVITY_CODES[params.gravity], rtol, 1e-9, 1e-9 * n, grid[-1], 1e-10, 10_000_000,
-        grid, out, 0, COEFFS, lam, ws)
-    if status < 0:
-        raise RuntimeError(f"libration run failed with status {status}")
-    chord = out[:i_out, 0] - out[:i_out, N - 1]
-    t = np.concatenate([[0.0], grid[:i_out]])
-    ang = np.concatenate([[theta0], np.arctan2(chord[:, 1], chord[:, 0])])
-    return t, ang
+    t_stop = int(t_end / dt_out) * dt_out
+    r = simulate(params, None, t_end=t_stop, dt_out=dt_out, rtol=rtol, atol=opt.ATOL,
+                 max_steps=10_000_000, initial=(Y, 0))
+    chord = r.Y[1:, 0] - r.Y[1:, N - 1]
+    return r.t, np.concatenate([[theta0], np.arctan2(chord[:, 1], chord[:, 0])])
 
 
 def libration_frequency(params: TetherParams, theta0: float = 0.0) -> float:
@@ -103,8 +93,6 @@ def equilibrium_tensions(params: TetherParams) -> np.ndarray:
     T_k = 3 n^2 sum_{j >= k} m_j z_j, z_j the depth of particle j below the centre of mass:
     the tidal pull on everything below string k (linear gravity gradient).
     """
-    from .initial import straight_state
-
     X = straight_state(params, None)[: params.n_particles, 0]  # height above the CoM
     m = np.asarray(params.tether_masses)
     below = np.cumsum((m * -X)[::-1])[::-1]  # sum over j >= k
@@ -178,16 +166,15 @@ def exact_gravity_neutral_shift(params: TetherParams, h: float = 0.01) -> float:
     From the straight initial state with ``params.gravity`` (the shift is 0 for "linear"),
     by a secant through S0 = s_n and s_n + h.
     """
-    from .initial import along_string_accel, straight_state
-
     sn = params.neutral_point
     k = min(int((sn + 0.5 * h) // params.string_length) + 1, params.n_particles - 1)
-    a0 = along_string_accel(params, straight_state(params, sn), k)
-    a1 = along_string_accel(params, straight_state(params, sn + h), k)
+    sys = build_system(params)
+    a0 = along_string_accel(sys, straight_state(params, sn), k)
+    a1 = along_string_accel(sys, straight_state(params, sn + h), k)
     return float(-a0 * h / (a1 - a0))
 
 
-def rigid_rod_transit(params: TetherParams, S0: float, t_end: float = 20000.0,
+def rigid_rod_transit(params: TetherParams, S0: float, t_end: float = opt.T_END,
                       librate: bool = True, rtol: float = 1e-10) -> dict:
     """Crawler on a rigid tether (the paper's "simplified" refs. 7-8), linear gravity gradient.
 

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .result import SimulationResult
+from ..model.result import SimulationResult
 
 #: the paper's statements per figure, in its own words where possible
 PAPER = {
@@ -29,34 +29,16 @@ PAPER = {
 
 def early_index(result: SimulationResult, fraction: float = 0.25) -> int:
     """First sample at which the crawler has covered ``fraction`` of its way to the end body
-    it heads for (the one it reaches, else the one its last position is nearer to)."""
+    it heads for (``SimulationResult.heading``)."""
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction={fraction!r} must be in (0, 1]")
     if result.S0 is None:
         raise ValueError("result has no crawler (S0=None); its motion cannot be summarised")
     s = np.nan_to_num(result.s, nan=result.S0)
-    target = 0.0 if (result.end == "mother" or (result.end != "subsatellite" and s[-1] < result.S0)) \
-        else result.params.length
+    target = 0.0 if result.heading == "mother" else result.params.length
     goal = result.S0 + fraction * (target - result.S0)
     done = (s <= goal) if target == 0.0 else (s >= goal)
     return int(np.argmax(done)) if done.any() else result.t.size - 1
-
-
-def approach_time(result: SimulationResult, within: float = 100.0) -> float | None:
-    """First time (s) the crawler comes within ``within`` m (along the tether) of the end body it
-    heads for, linearly interpolated between samples; None if it never does.
-
-    Unlike the arrival time, this first approach is insensitive to integration tolerances: after
-    it, the crawler and the slack, whipping tether near the end body exchange energy erratically.
-    """
-    if not within > 0:
-        raise ValueError(f"within={within!r} must be > 0 m")
-    s = np.nan_to_num(result.s, nan=result.S0)
-    heading_mother = result.end == "mother" or (result.end != "subsatellite" and s[-1] < result.S0)
-    target = within if heading_mother else result.params.length - within
-    if (s[0] <= target) if heading_mother else (s[0] >= target):
-        return float(result.t[0])
-    return result.time_to_reach(target)
 
 
 def motion_summary(result: SimulationResult, fraction: float = 0.25) -> dict:
@@ -77,7 +59,7 @@ def motion_summary(result: SimulationResult, fraction: float = 0.25) -> dict:
         ``end``; ``arrival_time`` (s or None); ``neutral_point`` and ``displacement`` (S0 minus
         the neutral point, m); ``linear_time`` (s), the rigid-tether linear estimate
         arccosh(d_end / |displacement|) / (sqrt(3) n) of the time to reach the end body;
-        ``approach_time`` (s), see :func:`approach_time` (within 100 m).
+        ``t_within_100m`` (s), ``SimulationResult.time_within(100.0)``.
     """
     i = early_index(result, fraction)
     out = {"t_early": float(result.t[i]), "x_early": {}, "dz_early": {}}
@@ -89,7 +71,7 @@ def motion_summary(result: SimulationResult, fraction: float = 0.25) -> dict:
     out["crawler_moves"] = "up" if rising else "down"
     out["coriolis_ok"] = (out["x_early"]["crawler"] < 0.0) == rising
     out["end"], out["arrival_time"] = result.end, result.arrival_time
-    out["approach_time"] = approach_time(result)
+    out["t_within_100m"] = result.time_within(100.0)
     p = result.params
     d = result.S0 - p.neutral_point
     out["neutral_point"], out["displacement"] = p.neutral_point, d
@@ -141,7 +123,7 @@ def figure_table(result: SimulationResult, figure: str, fraction: float = 0.25,
          f"({x['subsatellite']:.1f} m)"),
         ("crawler joins", paper["end"] or "-", m["end"]),
         ("arrival time", "-" if paper["arrival"] is None else f"{paper['arrival']:.0f} s", arr),
-        ("first within 100 m", "", "never" if m["approach_time"] is None else f"{m['approach_time']:.0f} s"),
+        ("first within 100 m", "", "never" if m["t_within_100m"] is None else f"{m['t_within_100m']:.0f} s"),
         ("neutral point", "~620 m (25 m from 600 and 650: ~625 m)", f"{m['neutral_point']:.1f} m"),
         ("S0 - neutral point", "", f"{m['displacement']:.1f} m"),
         ("linear estimate", "", f"{m['linear_time']:.0f} s (rigid tether, to the end body)"),

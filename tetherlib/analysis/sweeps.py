@@ -23,10 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model import options as opt
 from ..model.params import TetherParams
 
 PARAM_FIELDS = tuple(f.name for f in fields(TetherParams) if f.init)
-RUN_FIELDS = {"S0": None, "t_end": 20000.0, "dt_out": 50.0, "rtol": 1e-11, "atol": 1e-9}
+#: run fields of a case and their defaults (a sweep keeps a coarser output grid than simulate)
+RUN_FIELDS = {"S0": None, "t_end": opt.T_END, "dt_out": 50.0, "rtol": opt.RTOL, "atol": opt.ATOL}
+#: version of the record layout (the keys a record holds); bump it when they change
+RECORD_LAYOUT = 2
 #: (name, numpy dtype) of every column of the result table, case fields first
 OUTPUT_COLUMNS = [
     ("end", "U12"), ("arrival_time", "f8"), ("t_final", "f8"), ("n_crossings", "i8"),
@@ -68,19 +72,23 @@ def normalise_case(case) -> dict:
     return full
 
 
-#: modules whose source decides a simulation's numbers; a stored record from other code is stale
-_CORE_MODULES = ("params", "chain", "crossing", "integrator", "initial", "invariants", "result",
-                 "simulate", "events")
+#: the packages whose source decides a record's numbers: the kernels and the model layer, and
+#: this module (it computes the record)
+_RECORD_SOURCES = ("core", "model")
 
 
 def code_fingerprint() -> str:
-    """12-hex-digit hash of the simulator's source: records made by other code are not resumed."""
-    h = hashlib.sha1()
-    here = Path(__file__).resolve().parent
-    for name in _CORE_MODULES:
-        f = here / f"{name}.py"
-        if f.exists():
-            h.update(f.read_bytes())
+    """12-hex-digit hash of the source that makes a record and of the record layout.
+
+    Every ``.py`` file of ``tetherlib.core`` and ``tetherlib.model`` and this module, by
+    relative path and content, plus ``RECORD_LAYOUT``: a stored record made by other code or
+    in another layout is not resumed.
+    """
+    h = hashlib.sha1(f"layout {RECORD_LAYOUT}\n".encode())
+    pkg = Path(__file__).resolve().parent.parent
+    files = sorted(f for d in _RECORD_SOURCES for f in (pkg / d).rglob("*.py"))
+    for f in files + [Path(__file__).resolve()]:
+        h.update(str(f.relative_to(pkg)).encode() + b"\0" + f.read_bytes())
     return h.hexdigest()[:12]
 
 
@@ -127,8 +135,7 @@ def run_case(case: dict) -> dict:
     # arrival itself is not (the late phase near an end body is chaotic)
     rec["t_within_100m"] = math.nan
     if case["S0"] is not None:
-        toward_mother = res.end == "mother" or (res.end != "subsatellite" and case["S0"] < params.neutral_point)
-        t100 = res.time_to_reach(100.0 if toward_mother else params.length - 100.0)
+        t100 = res.time_within(100.0)
         rec["t_within_100m"] = math.nan if t100 is None else float(t100)
     return rec
 

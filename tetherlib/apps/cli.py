@@ -14,9 +14,23 @@ import time
 #: sub-commands provided by other modules: name -> (module, help). Each module has
 #: ``add_arguments(parser)`` and ``run(args) -> int`` and is cheap to import.
 EXTERNAL = {
-    "bench": ("tetherlib.bench", "measure right-hand-side and whole-run costs (issue: performance)"),
-    "reproduce": ("tetherlib.reproduce", "run every notebook headless, write figures and a report"),
-    "sweep": ("tetherlib.sweep_cli", "run a grid of cases (S0, N, ...) on a process pool or Dask"),
+    "bench": ("tetherlib.apps.bench", "measure right-hand-side and whole-run costs"),
+    "reproduce": ("tetherlib.apps.reproduce", "run every notebook headless, write figures and a report"),
+    "sweep": ("tetherlib.apps.sweep_cli", "run a grid of cases (S0, N, ...) on a process pool or Dask"),
+}
+
+#: TetherParams field -> (flag, help); choices and defaults come from the model
+PARAM_FLAGS = {
+    "n_particles": ("--particles", "number of particles N, end bodies included"),
+    "lumping": ("--lumping", "tether mass lumping"),
+    "crossing": ("--crossing", "joint-crossing map"),
+    "gravity": ("--gravity", "gravity model"),
+    "altitude": ("--altitude", "orbit altitude, m"),
+    "length": ("--length", "tether length, m"),
+    "line_density": ("--line-density", "tether line density, kg/m"),
+    "m_mother": ("--m-mother", "mother satellite mass, kg"),
+    "m_sub": ("--m-sub", "subsatellite mass, kg"),
+    "m_crawler": ("--m-crawler", "crawler mass, kg"),
 }
 
 
@@ -25,20 +39,35 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def add_param_arguments(p: argparse.ArgumentParser, as_lists: bool = False) -> None:
+    """One flag per ``TetherParams`` field of ``PARAM_FLAGS``, choices and defaults from the model.
+
+    ``as_lists``: the flags take comma-separated lists (for sweeps), parsed by the caller.
+    """
+    from dataclasses import fields
+
+    from ..model.options import OPTIONS
+    from ..model.params import TetherParams
+
+    defaults = {f.name: f.default for f in fields(TetherParams) if f.init}
+    for name, (flag, help_) in PARAM_FLAGS.items():
+        d = defaults[name]
+        if as_lists:
+            extra = f" (comma list of: {', '.join(OPTIONS[name])})" if name in OPTIONS else " (comma list)"
+            p.add_argument(flag, dest=name, default=str(d), help=f"{help_}{extra}; default {d}")
+        elif name in OPTIONS:
+            p.add_argument(flag, dest=name, choices=list(OPTIONS[name]), default=d, help=f"{help_} (default {d})")
+        else:
+            p.add_argument(flag, dest=name, type=type(d), default=d, help=f"{help_} (default {d})")
+
+
 def _simulate_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--particles", type=int, default=101, help="number of particles N, end bodies included")
+    from ..model import options as opt
+
     p.add_argument("--s0", type=float, required=True, help="crawler's initial arc length from the mother, m")
-    p.add_argument("--lumping", choices=["paper", "conserve"], default="paper")
-    p.add_argument("--crossing", choices=["elastic", "plastic", "paper"], default="elastic")
-    p.add_argument("--gravity", choices=["exact", "linear"], default="exact")
-    p.add_argument("--altitude", type=float, default=400e3, help="orbit altitude, m")
-    p.add_argument("--length", type=float, default=1000.0, help="tether length, m")
-    p.add_argument("--line-density", type=float, default=0.0004, help="kg/m")
-    p.add_argument("--m-mother", type=float, default=0.6, help="kg")
-    p.add_argument("--m-sub", type=float, default=1.0, help="kg")
-    p.add_argument("--m-crawler", type=float, default=1.0, help="kg")
-    p.add_argument("--t-end", type=float, default=20000.0, help="s")
-    p.add_argument("--dt-out", type=float, default=10.0, help="output grid spacing, s")
+    add_param_arguments(p)
+    p.add_argument("--t-end", type=float, default=opt.T_END, help=f"s (default {opt.T_END:g})")
+    p.add_argument("--dt-out", type=float, default=opt.DT_OUT, help=f"output grid spacing, s (default {opt.DT_OUT:g})")
     p.add_argument("--sample-every", type=float, default=500.0, help="spacing of the JSON samples, s")
     p.add_argument("--out", default=None, help="write the full result to this .npz file")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -71,10 +100,9 @@ def samples(result, every: float) -> list[dict]:
 
 
 def _run_simulate(args) -> int:
-    from .comparison import approach_time
-    from .params import TetherParams
-    from .result import SimulationError
-    from .simulate import simulate
+    from ..model.params import TetherParams
+    from ..model.result import SimulationError
+    from ..model.simulate import simulate
 
     if not (args.sample_every > 0 and math.isfinite(args.sample_every)):
         print(f"tetherlib simulate: error: --sample-every={args.sample_every} must be > 0", file=sys.stderr)
@@ -85,11 +113,7 @@ def _run_simulate(args) -> int:
     # output grid refined so that every sample time falls exactly on it
     args.dt_out = args.sample_every / max(1, math.ceil(args.sample_every / args.dt_out - 1e-9))
     try:
-        params = TetherParams(
-            altitude=args.altitude, length=args.length, line_density=args.line_density,
-            m_mother=args.m_mother, m_sub=args.m_sub, m_crawler=args.m_crawler,
-            n_particles=args.particles, lumping=args.lumping, gravity=args.gravity,
-            crossing=args.crossing)
+        params = TetherParams(**{name: getattr(args, name) for name in PARAM_FLAGS})
         t0 = time.perf_counter()
         try:
             res = simulate(params, args.s0, t_end=args.t_end, dt_out=args.dt_out)
@@ -117,7 +141,7 @@ def _run_simulate(args) -> int:
             "min_tension": res.min_tension,
             # well-conditioned companions of the arrival time (see README: slack and buckling)
             "first_negative_tension": res.slack()["first_time"],
-            "first_within_100m": (approach_time(res, 100.0) if res.S0 is not None else None),
+            "first_within_100m": (res.time_within(100.0) if res.S0 is not None else None),
             "wall_time": wall,
             "error": failed,
             "params": params.as_dict(),

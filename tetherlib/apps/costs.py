@@ -14,6 +14,16 @@ import sys
 import tempfile
 import time
 
+import numpy as np
+from numba import njit
+
+from ..core.dynamics import rhs
+from ..model.params import MAST
+from ..model.simulate import simulate
+from ..model.system import build_system
+from ..reference import dense
+from ..reference.scipy_driver import dense_rhs_factory, scipy_rhs, scipy_simulate
+
 ENERGY_BOUND, RESIDUAL_BOUND = 1e-6, 1e-6
 
 
@@ -22,14 +32,11 @@ def _stats(xs: list[float]) -> dict:
 
 
 def _params(N: int):
-    from .params import MAST
     return MAST.with_(n_particles=N)
 
 
 def _state(N: int, seed: int = 0):
     """A bent, moving chain that satisfies every constraint exactly (crawler at 0.65 L)."""
-    import numpy as np
-
     p = _params(N)
     Lc, M = p.string_length, N + 1
     rng = np.random.default_rng(seed)
@@ -48,62 +55,39 @@ def _state(N: int, seed: int = 0):
     return p, Y, k
 
 
-def _rhs_loop(Y, F, minv, k, n, mu, R0, grav, lam, ws, calls):
+@njit(cache=True)
+def _rhs_loop(Y, F, k, sys, calls):
+    """``rhs`` called ``calls`` times from compiled code, as the integrator calls it."""
     for _ in range(calls):
-        _RHS(Y, F, minv, k, n, mu, R0, grav, lam, ws)
+        rhs(0.0, Y, F, k, sys)
     return F[0, 0]
-
-
-_RHS = None
-_LOOP = None
-
-
-def _loop():
-    """The timing loop, compiled on first use (``rhs`` called from compiled code, as the integrator does)."""
-    global _RHS, _LOOP
-    if _LOOP is None:
-        from numba import njit
-
-        from .integrator import rhs
-        _RHS = rhs
-        _LOOP = njit(cache=True)(_rhs_loop)
-    return _LOOP
 
 
 def rhs_costs(ns, dense_max: int, reps: int) -> list[dict]:
     """Seconds per right-hand side: production (compiled loop, and one call from Python) and dense."""
-    import numpy as np
-
-    from . import dense
-    from .chain import workspace
-    from .initial import system_arrays
-    from .integrator import rhs
-
-    loop = _loop()
     rows = []
     for N in ns:
         p, Y, k = _state(N)
         M = N + 1
-        _, minv = system_arrays(p)
-        ws, lam = workspace(N)
+        sys = build_system(p)
+        minv, lam = sys.minv, sys.lam
         F = np.empty_like(Y)
-        a = (minv, k, p.mean_motion, p.mu, p.orbit_radius, 0)
-        loop(Y, F, *a, lam, ws, 1)
+        _rhs_loop(Y, F, k, sys, 1)
         t0 = time.perf_counter()
-        loop(Y, F, *a, lam, ws, 100)
+        _rhs_loop(Y, F, k, sys, 100)
         calls = max(100, int(0.1 / max((time.perf_counter() - t0) / 100, 1e-9)))
         prod, py = [], []
         for _ in range(reps):
             t0 = time.perf_counter()
-            loop(Y, F, *a, lam, ws, calls)
+            _rhs_loop(Y, F, k, sys, calls)
             prod.append((time.perf_counter() - t0) / calls)
             t0 = time.perf_counter()
             for _ in range(1000):
-                rhs(Y, F, *a, lam, ws)
+                rhs(0.0, Y, F, k, sys)
             py.append((time.perf_counter() - t0) / 1000)
         row = {"N": N, "production_s": _stats(prod), "production_pycall_s": _stats(py)}
         if N <= dense_max:
-            acc_d, lam_d = dense.accelerations(Y[:M], Y[M:], *a)
+            acc_d, lam_d = dense.accelerations(Y[:M], Y[M:], k, sys)
             row["agreement_acc"] = float(np.linalg.norm(F[M:] - acc_d) / np.linalg.norm(acc_d))
             row["agreement_lambda"] = float(np.linalg.norm(lam - lam_d) / np.linalg.norm(lam_d))
             q = Y[:M].ravel()
@@ -113,10 +97,10 @@ def rhs_costs(ns, dense_max: int, reps: int) -> list[dict]:
             kkt[:nq, :nq] = np.diag(np.repeat(1.0 / minv, 2))
             kkt[:nq, nq:], kkt[nq:, :nq] = -pq.T, pq
             b = np.ones(nq + nc)
-            dcalls = max(1, int(0.2 / _timed(lambda: dense.accelerations(Y[:M], Y[M:], *a))))
+            dcalls = max(1, int(0.2 / _timed(lambda: dense.accelerations(Y[:M], Y[M:], k, sys))))
             dense_t, solve_t = [], []
             for _ in range(reps):
-                dense_t.append(_timed(lambda: dense.accelerations(Y[:M], Y[M:], *a), dcalls))
+                dense_t.append(_timed(lambda: dense.accelerations(Y[:M], Y[M:], k, sys), dcalls))
                 solve_t.append(_timed(lambda: np.linalg.solve(kkt, b), dcalls))
             row["dense_s"], row["dense_lu_only_s"] = _stats(dense_t), _stats(solve_t)
             row["ratio_dense_over_production"] = row["dense_s"]["median"] / row["production_s"]["median"]
@@ -140,8 +124,6 @@ def _run_summary(walls, end, t_final, crossings, nfev, drift, res) -> dict:
 
 def production_run(N: int, S0: float, t_end: float, reps: int) -> dict:
     """Whole ``simulate`` run (warm cache), median of ``reps``."""
-    from .simulate import simulate
-
     p = _params(N)
     walls = []
     for _ in range(reps):
@@ -157,17 +139,15 @@ def production_run(N: int, S0: float, t_end: float, reps: int) -> dict:
 
 def scipy_run(N: int, S0: float, t_end: float, reps: int, dense_rhs: bool) -> dict:
     """The same run by scipy's DOP853 with the dense (or the compiled) right-hand side."""
-    from .events import dense_rhs_factory, scipy_rhs, scipy_simulate
-
     p = _params(N)
     walls = []
     for _ in range(reps):
         t0 = time.perf_counter()
         s = scipy_simulate(p, S0, t_end, rhs_factory=dense_rhs_factory if dense_rhs else scipy_rhs)
         walls.append(time.perf_counter() - t0)
-    out = _run_summary(walls, s["end"], s["t_final"], len(s["crossings"]), s["nfev"],
-                       s["energy_drift"], s["max_residual"])
-    out["crossing_times"] = [c[0] for c in s["crossings"]]
+    out = _run_summary(walls, s.end, s.t_final, s.n_crossings, s.stats["rhs_evaluations"],
+                       s.energy_drift, s.max_residual)
+    out["crossing_times"] = [float(x) for x in s.crossings["t"]]
     return out
 
 

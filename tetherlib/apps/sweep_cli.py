@@ -1,4 +1,4 @@
-"""Command line of ``python -m tetherlib sweep``; the implementation is ``tetherlib.sweeps``.
+"""Command line of ``python -m tetherlib sweep``; the implementation is ``tetherlib.analysis.sweeps``.
 
 Cheap to import: numpy and the simulator are imported when the command runs.
 """
@@ -19,13 +19,13 @@ def _floats(text: str) -> list[float]:
 
 def add_arguments(parser) -> None:
     """Arguments of the ``sweep`` sub-command."""
+    from ..analysis.sweeps import RUN_FIELDS
+    from .cli import add_param_arguments
+
     parser.add_argument("--s0", required=True, help="S0 values, m: '600,650' or 'start:stop:count'")
-    parser.add_argument("--particles", default="101", help="N values: '6,11,101'")
-    parser.add_argument("--lumping", default="paper", help="'paper', 'conserve' or both 'paper,conserve'")
-    parser.add_argument("--crossing", default="elastic", help="'elastic', 'plastic', 'paper' (comma list)")
-    parser.add_argument("--gravity", default="exact", help="'exact' or 'linear' (comma list)")
-    parser.add_argument("--t-end", type=float, default=20000.0, help="s")
-    parser.add_argument("--dt-out", type=float, default=50.0, help="s")
+    add_param_arguments(parser, as_lists=True)
+    parser.add_argument("--t-end", type=float, default=RUN_FIELDS["t_end"], help="s")
+    parser.add_argument("--dt-out", type=float, default=RUN_FIELDS["dt_out"], help="s")
     parser.add_argument("--out", default="results/sweep.jsonl", help="JSON-lines output (resumed if it exists)")
     parser.add_argument("--workers", type=int, default=2, help="processes of the local pool")
     parser.add_argument("--scheduler", default=None, help="address of a dask scheduler to run on instead")
@@ -37,20 +37,26 @@ def run(args) -> int:
     """Run the ``sweep`` sub-command; prints one line per case and a summary."""
     import numpy as np
 
-    from .sweeps import grid, read_records, sweep
+    from dataclasses import fields
 
+    from ..analysis.sweeps import grid, read_records, sweep
+    from ..model.params import TetherParams
+    from .cli import PARAM_FLAGS
+
+    types = {f.name: type(f.default) for f in fields(TetherParams) if f.init}
     try:
         try:
             s0s = _floats(args.s0)
         except ValueError:
             raise ValueError(f"--s0={args.s0!r} is not a list of numbers ('600,650' or 'start:stop:count')") from None
-        try:
-            ns = [int(x) for x in args.particles.split(",")]
-        except ValueError:
-            raise ValueError(f"--particles={args.particles!r} is not a list of integers ('6,101')") from None
-        cases = grid(S0=s0s, n_particles=ns,
-                     lumping=args.lumping.split(","), crossing=args.crossing.split(","),
-                     gravity=args.gravity.split(","), t_end=args.t_end, dt_out=args.dt_out)
+        axes = {}
+        for name, (flag, _) in PARAM_FLAGS.items():
+            text = getattr(args, name)
+            try:
+                axes[name] = [types[name](x.strip()) for x in text.split(",") if x.strip()]
+            except ValueError:
+                raise ValueError(f"{flag}={text!r} is not a comma list of {types[name].__name__} values") from None
+        cases = grid(S0=s0s, **axes, t_end=args.t_end, dt_out=args.dt_out)
         client = None
         if args.scheduler:
             from distributed import Client

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from . import invariants as inv
+from .options import WITHIN
 from .params import TetherParams
 
 CROSSING_DTYPE = np.dtype([
@@ -170,6 +171,42 @@ class SimulationResult:
         f = (S0 if i == 0 else s[i - 1]) - s_target
         g = s[i] - s_target
         return float(self.t[i - 1] + (self.t[i] - self.t[i - 1]) * f / (f - g))
+
+    @property
+    def heading(self) -> str | None:
+        """The end body the crawler heads for: ``mother`` or ``subsatellite``; None without a crawler.
+
+        The one it reached; otherwise the one it has moved toward (its last arc length against
+        S0); if it has not moved at all, the one on its side of the neutral point (the mother at
+        the neutral point itself).
+        """
+        if self.S0 is None:
+            return None
+        if self.end in END_BODIES:
+            return self.end
+        last = self.s[-1]
+        if np.isfinite(last) and last != self.S0:
+            return "mother" if last < self.S0 else "subsatellite"
+        return "mother" if self.S0 <= self.neutral_point else "subsatellite"
+
+    def time_within(self, distance: float = WITHIN) -> float | None:
+        """First time (s) the crawler is within ``distance`` m (along the tether) of the end body it
+        heads for (:attr:`heading`): 0.0 if it starts there, None if it never gets there.
+
+        Interpolated linearly between output samples (see :meth:`time_to_reach`). Unlike the
+        arrival, this first approach is well-conditioned: the late phase next to an end body,
+        where the tether buckles, comes after it.
+        """
+        d = float(distance)
+        if not (d > 0.0 and np.isfinite(d)):
+            raise ValueError(f"distance={distance!r} must be a finite length > 0 m")
+        if self.S0 is None:
+            raise ValueError("time_within needs a run with a crawler (S0 is None)")
+        mother = self.heading == "mother"
+        target = d if mother else self.params.length - d
+        if (self.S0 <= target) if mother else (self.S0 >= target):
+            return float(self.t[0])
+        return self.time_to_reach(target)
 
     def slack(self) -> dict:
         """Where the rigid strings had to push: first time and string of a negative tension.

@@ -15,9 +15,12 @@ import numpy as np
 
 from ..core import integrator as ci
 from ..core.crossing import STUCK, cross_joint
+from ..core.dynamics import diagnose
 from ..core.geometry import bend_angle, joint_geometry
 from ..core.system import System
 from . import invariants as inv
+from .params import TetherParams
+from .result import CROSSING_DTYPE, SimulationResult
 
 #: status of an integrator that stopped because the user interrupted the run
 INTERRUPTED = -100
@@ -139,3 +142,32 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         log.sample(t, Y, k)
     log.t_final = float(t)
     return log
+
+
+def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, max_residual: float,
+                   stats: dict) -> SimulationResult:
+    """The result of a run: the integrator's output ``samples`` (t, Y, k arrays) merged with the
+    event samples of ``log`` in time order, diagnosed (tensions, sigma, residual, invariants)."""
+    t_grid, Y_grid, k_grid = samples
+    n_grid = len(t_grid)
+    M = sys.m.shape[0]
+    ts = np.concatenate([np.asarray(t_grid, dtype=float), np.asarray(log.t)])
+    Ys = np.concatenate([np.asarray(Y_grid, dtype=float).reshape(n_grid, 2 * M, 2), np.asarray(log.Y)])
+    ks = np.concatenate([np.asarray(k_grid, dtype=np.int64), np.asarray(log.k, dtype=np.int64)])
+    is_ev = np.concatenate([np.zeros(n_grid, bool), np.ones(len(log.t), bool)])
+    is_ev[n_grid] = False  # t = 0 is the initial state, not an event
+    order = np.argsort(ts, kind="stable")
+    ts, Ys, ks, is_ev = ts[order], Ys[order], ks[order], is_ev[order]
+    N = params.n_particles
+    tension = np.zeros((ts.size, N - 1))
+    sigma = np.zeros(ts.size)
+    res = np.zeros(ts.size)
+    diagnose(ts, Ys, ks, sys, tension, sigma, res)
+    s_arc = np.where(ks > 0, (ks - 1) * sys.Lc + sigma, np.nan)
+    m, n, mu, R0 = sys.m, sys.n, sys.mu, sys.R0
+    return SimulationResult(
+        params=params, S0=S0, t=ts, Y=Ys, k=ks, sigma=sigma, s=s_arc, tension=tension,
+        energy=inv.energy(Ys, m, n, mu, R0), angular_momentum=inv.angular_momentum(Ys, m, n, R0),
+        jacobi=inv.jacobi_linear(Ys, m, n), residual=res,
+        is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE),
+        end=log.end, t_final=log.t_final, max_residual=float(max_residual), stats=stats)

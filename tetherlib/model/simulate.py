@@ -9,14 +9,13 @@ import time
 import numpy as np
 
 from ..core import integrator as ci
-from ..core.dynamics import diagnose, residual
+from ..core.dynamics import residual
 from ..core.geometry import crawler_sigma
-from . import invariants as inv
 from . import options as opt
 from .initial import check_s0, starting_string, straight_state
 from .params import MAST, TetherParams, _check_positive
-from .result import CROSSING_DTYPE, SimulationError, SimulationInterrupted, SimulationResult
-from .segments import INTERRUPTED, Outcome, RunLog, run_segments
+from .result import SimulationError, SimulationInterrupted, SimulationResult
+from .segments import INTERRUPTED, Outcome, collect_result, run_segments
 from .system import build_system
 
 #: default limit on the memory a run's output may take, bytes (``max_output_bytes``)
@@ -90,7 +89,9 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         finally:
             stepper.close()
     stepper.stats["wall_time"] = time.perf_counter() - wall0
-    result = _collect(params, run["S0"], sys, stepper, log)
+    n = stepper.i_out
+    result = collect_result(params, run["S0"], sys, (stepper.grid[:n], stepper.out_Y[:n], stepper.grid_k[:n]),
+                            log, stepper.max_residual, stepper.stats)
     if log.end == "interrupted":
         raise SimulationInterrupted(log.failure + "; the partial result is on this exception's .result", result)
     if log.failure is not None:
@@ -244,29 +245,3 @@ class _CompiledIntegrator:
     def close(self):
         if self.bar is not None:
             self.bar.close()
-
-
-def _collect(params: TetherParams, S0, sys, stepper: _CompiledIntegrator, log: RunLog) -> SimulationResult:
-    """Merge the grid samples reached with the event samples, in time order, and diagnose them."""
-    n_grid = stepper.i_out
-    ts = np.concatenate([stepper.grid[:n_grid], np.asarray(log.t)])
-    Ys = np.concatenate([stepper.out_Y[:n_grid], np.asarray(log.Y)])
-    ks = np.concatenate([stepper.grid_k[:n_grid], np.asarray(log.k, dtype=np.int64)])
-    is_ev = np.concatenate([np.zeros(n_grid, bool), np.ones(len(log.t), bool)])
-    is_ev[n_grid] = False  # t = 0 is the initial state, not an event
-    order = np.argsort(ts, kind="stable")
-    ts, Ys, ks, is_ev = ts[order], Ys[order], ks[order], is_ev[order]
-    N = params.n_particles
-    tension = np.zeros((ts.size, N - 1))
-    sigma = np.zeros(ts.size)
-    res = np.zeros(ts.size)
-    diagnose(ts, Ys, ks, sys, tension, sigma, res)
-    Lc = params.string_length
-    s_arc = np.where(ks > 0, (ks - 1) * Lc + sigma, np.nan)
-    m, n, mu, R0 = sys.m, sys.n, sys.mu, sys.R0
-    return SimulationResult(
-        params=params, S0=S0, t=ts, Y=Ys, k=ks, sigma=sigma, s=s_arc, tension=tension,
-        energy=inv.energy(Ys, m, n, mu, R0), angular_momentum=inv.angular_momentum(Ys, m, n, R0),
-        jacobi=inv.jacobi_linear(Ys, m, n), residual=res,
-        is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE),
-        end=log.end, t_final=log.t_final, max_residual=float(stepper.max_residual), stats=stepper.stats)

@@ -1,7 +1,7 @@
 """Dense reference formulation: the paper's Eqs. 9-13 assembled and solved as written.
 
 This is the test oracle and the benchmark baseline, deliberately plain and independent of the
-O(N) kernels in ``tetherlib.chain``:
+O(N) kernels in ``tetherlib.core`` (it reads only the data of a ``System``):
 
 - the constraints Phi(q) are written once as functions of the positions; the Jacobian Phi_q and
   gamma = -(Phi_q qdot)_q qdot are obtained from Phi itself by central differences, which are
@@ -18,6 +18,8 @@ the opposite sign of lambda).
 from __future__ import annotations
 
 import numpy as np
+
+from ..core.system import GRAV_EXACT, System
 
 
 def constraints(q: np.ndarray, N: int, k: int, Lc: float) -> np.ndarray:
@@ -54,10 +56,12 @@ def gamma(q: np.ndarray, qdot: np.ndarray, N: int, k: int, Lc: float) -> np.ndar
     return -second
 
 
-def applied_forces(pos: np.ndarray, vel: np.ndarray, m: np.ndarray, n: float, mu: float, R0: float,
-                   grav: int) -> np.ndarray:
-    """Q: gravity difference, centrifugal and Coriolis forces in the Hill frame, N, shape (M, 2)."""
-    if grav == 0:
+def applied_forces(pos: np.ndarray, vel: np.ndarray, m: np.ndarray, sys: System) -> np.ndarray:
+    """Q: gravity difference, centrifugal and Coriolis forces in the Hill frame, N, shape (M, 2).
+
+    ``m`` are the masses the forces act on (the crawler's slot may be 0)."""
+    n, mu, R0 = sys.n, sys.mu, sys.R0
+    if sys.gravity == GRAV_EXACT:
         X = pos[:, 0].astype(np.longdouble)
         Y = pos[:, 1].astype(np.longdouble)
         R = np.longdouble(R0)
@@ -72,19 +76,19 @@ def applied_forces(pos: np.ndarray, vel: np.ndarray, m: np.ndarray, n: float, mu
     return m[:, None] * a
 
 
-def accelerations(pos: np.ndarray, vel: np.ndarray, minv: np.ndarray, k: int, n: float, mu: float,
-                  R0: float, grav: int, method: str = "kkt") -> tuple[np.ndarray, np.ndarray]:
+def accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
+                  method: str = "kkt") -> tuple[np.ndarray, np.ndarray]:
     """Accelerations (M, 2) and multipliers (N,) from the dense system.
 
-    Same arguments and layout as ``tetherlib.chain.constrained_accel`` (k = 0: no crawler;
-    the crawler's slot then gets zero acceleration and a zero multiplier).
+    Same layout as ``tetherlib.core.rigid.accel`` (k = 0: no crawler; the crawler's slot then
+    gets zero acceleration and a zero multiplier).
     """
     M = pos.shape[0]
     N = M - 1
     d1 = pos[1] - pos[0]
     Lc = float(np.hypot(d1[0], d1[1]))
-    m = 1.0 / minv
-    Q = applied_forces(pos, vel, m, n, mu, R0, grav)
+    m = 1.0 / sys.minv
+    Q = applied_forces(pos, vel, m, sys)
     if k == 0:
         Q[N] = 0.0
     q, qd = pos.ravel(), vel.ravel()
@@ -113,13 +117,13 @@ def accelerations(pos: np.ndarray, vel: np.ndarray, minv: np.ndarray, k: int, n:
     return acc, lam
 
 
-def dense_rhs(minv: np.ndarray, k: int, n: float, mu: float, R0: float, grav: int):
+def dense_rhs(sys: System, k: int):
     """f(t, y) on the flattened state (positions then velocities) for scipy's solve_ivp."""
-    M = minv.shape[0]
+    M = sys.minv.shape[0]
 
     def f(t, y):
         Y = y.reshape(2 * M, 2)
-        acc, _ = accelerations(Y[:M], Y[M:], minv, k, n, mu, R0, grav)
+        acc, _ = accelerations(Y[:M], Y[M:], k, sys)
         return np.concatenate([Y[M:].ravel(), acc.ravel()])
 
     return f

@@ -1,10 +1,11 @@
-"""The tether problem on scipy's terms: flat right-hand side, joint events, a segment driver.
+"""The tether problem on scipy's terms: flat right-hand side, joint events, the segment driver.
 
 ``tetherlib.simulate`` runs the compiled integrator; this module states the same problem for
 ``scipy.integrate.solve_ivp`` so that the compiled integrator can be checked against scipy's
-DOP853 and so that the dense reference (``tetherlib.dense``) can be integrated the same way.
-The flat state is ``Y.ravel()`` of the (2M, 2) state of ``tetherlib.chain``: entry ``2*i + c``
-is coordinate c of row i.
+DOP853 and the dense reference (``tetherlib.reference.dense``) integrated the same way. Both go
+through the one segment driver (``tetherlib.model.segments``), so crossings and end bodies are
+handled identically. The flat state is ``Y.ravel()`` of the (2M, 2) state of
+``tetherlib.core.system``: entry ``2*i + c`` is coordinate c of row i.
 """
 from __future__ import annotations
 
@@ -14,16 +15,15 @@ from typing import Callable
 
 import numpy as np
 
-from .params import TetherParams
-
-
-def _arrays(params: TetherParams, with_crawler: bool):
-    from .chain import workspace
-    from .initial import GRAVITY_CODES, system_arrays
-
-    m, minv = system_arrays(params, with_crawler=with_crawler)
-    ws, lam = workspace(params.n_particles)
-    return m, minv, ws, lam, GRAVITY_CODES[params.gravity]
+from ..core import integrator as ci
+from ..core.dynamics import rhs
+from ..model import options as opt
+from ..model.initial import check_s0, starting_string, straight_state
+from ..model.params import TetherParams
+from ..model.result import SimulationError, SimulationResult
+from ..model.segments import Outcome, collect_result, run_segments
+from ..model.system import build_system
+from .dense import dense_rhs
 
 
 def scipy_rhs(params: TetherParams, k: int, with_crawler: bool = True) -> Callable:
@@ -37,21 +37,24 @@ def scipy_rhs(params: TetherParams, k: int, with_crawler: bool = True) -> Callab
     with_crawler : bool
         Whether the crawler has its mass (False: an inert massless body, as ``S0=None``).
     """
-    from .integrator import rhs
-
     N = params.n_particles
     if not isinstance(k, (int, np.integer)) or not 0 <= k <= N - 1:
         raise ValueError(f"k={k!r} must be an integer string index 0..{N - 1}")
-    _, minv, ws, lam, grav = _arrays(params, with_crawler)
-    n, mu, R0 = params.mean_motion, params.mu, params.orbit_radius
+    sys = build_system(params, with_crawler)
     shape = (2 * (N + 1), 2)
+    k = int(k)
 
     def f(t, y):
         F = np.empty(shape)
-        rhs(np.ascontiguousarray(y).reshape(shape), F, minv, k, n, mu, R0, grav, lam, ws)
+        rhs(float(t), np.ascontiguousarray(y).reshape(shape), F, k, sys)
         return F.ravel()
 
     return f
+
+
+def dense_rhs_factory(params: TetherParams, k: int, with_crawler: bool = True) -> Callable:
+    """``f(t, y_flat)`` of the dense KKT reference (``tetherlib.reference.dense``), as ``scipy_rhs``."""
+    return dense_rhs(build_system(params, with_crawler), k)
 
 
 class JointEvent:
@@ -105,14 +108,58 @@ def atol_vector(params: TetherParams, atol: float) -> np.ndarray:
     return a.ravel()
 
 
+class _ScipyIntegrator:
+    """``integrate(t, Y, k, t_stop)`` of the segment driver on ``solve_ivp(method="DOP853")``."""
+
+    def __init__(self, params, rhs_factory, rtol, atol, grid, first_step):
+        self.params, self.rhs_factory, self.rtol = params, rhs_factory, rtol
+        self.atol = atol_vector(params, atol)
+        self.grid, self.first_step = grid, first_step
+        self.t, self.Y, self.k = [], [], []
+        self.nfev = 0
+        self.segments = 0
+
+    def __call__(self, t, Y, k, t_stop) -> Outcome:
+        from scipy.integrate import solve_ivp
+
+        self.segments += 1
+        shape = Y.shape
+        t_eval = self.grid[(self.grid > t) & (self.grid < t_stop)]
+        t_eval = np.append(t_eval, t_stop)
+        opts = {} if self.first_step is None else {"first_step": min(self.first_step, t_stop - t)}
+        events = joint_events(self.params, k) if k > 0 else None
+        sol = solve_ivp(self.rhs_factory(self.params, k, True), (t, t_stop), Y.ravel(),
+                        method="DOP853", t_eval=t_eval, events=events, rtol=self.rtol,
+                        atol=self.atol, **opts)
+        self.nfev += sol.nfev
+        # scipy returns an empty list, not an array, when no t_eval point preceded the event
+        t_seg = np.asarray(sol.t, dtype=float)
+        for j in range(t_seg.size):
+            self.t.append(float(t_seg[j]))
+            self.Y.append(sol.y[:, j].reshape(shape))
+            self.k.append(k)
+        if sol.status < 0:
+            t_fail = float(t_seg[-1]) if t_seg.size else t
+            Yf = sol.y[:, -1].reshape(shape).copy() if t_seg.size else Y
+            return Outcome(ci.FAIL_NOT_FINITE, t_fail, Yf, f"solve_ivp failed: {sol.message}")
+        if sol.status == 0:
+            # the last t_eval point is t_stop itself: it is a grid sample, the state goes on
+            return Outcome(ci.REACHED_T_STOP, float(t_stop), sol.y[:, -1].reshape(shape).copy())
+        forward = sol.t_events[0].size > 0
+        which = 0 if forward else 1
+        Ye = np.ascontiguousarray(sol.y_events[which][0]).reshape(shape).copy()
+        return Outcome(ci.EVENT_FORWARD if forward else ci.EVENT_BACKWARD,
+                       float(sol.t_events[which][0]), Ye)
+
+
 def scipy_simulate(params: TetherParams, S0: float, t_end: float, *, rhs_factory: Callable = scipy_rhs,
-                   rtol: float = 1e-11, atol: float = 1e-9, dt_out: float = 10.0,
-                   first_step: float | None = 1.0) -> dict:
+                   rtol: float = opt.RTOL, atol: float = opt.ATOL, dt_out: float = opt.DT_OUT,
+                   first_step: float | None = 1.0) -> SimulationResult:
     """The run of ``simulate`` driven by ``scipy.integrate.solve_ivp(method="DOP853")``.
 
     The crawler starts as in ``simulate``; each segment integrates on one string until a joint
-    event (located by scipy on its dense output) or ``t_end``; a joint is crossed with
-    ``tetherlib.crossing.cross_joint`` and the integration restarts. No projection is done, so
+    event (located by scipy on its dense output) or ``t_end``; the segment driver crosses the
+    joint (``tetherlib.core.crossing``) and the integration restarts. No projection is done, so
     the constraint residual reported is what the integrator alone keeps.
     ``rhs_factory(params, k, with_crawler)`` supplies the right-hand side (default: compiled).
     ``first_step`` is the first step of every segment (1 s, as the compiled integrator; None:
@@ -120,84 +167,31 @@ def scipy_simulate(params: TetherParams, S0: float, t_end: float, *, rhs_factory
 
     Returns
     -------
-    dict
-        ``t``, ``Y`` (output grid, crossings and the final state), ``k``, ``crossings`` (list of
-        (t, joint, direction)), ``end``, ``t_final``, ``nfev``, ``wall_time`` (s),
-        ``energy_drift`` (max |E - E0| / (M n^2 L^2)), ``max_residual`` (m).
+    SimulationResult
+        As ``simulate``'s; ``stats`` holds ``rhs_evaluations`` (scipy's nfev), ``segments`` and
+        ``wall_time`` (s); ``max_residual`` is the largest residual of the stored samples, m.
+
+    Raises
+    ------
+    SimulationError
+        solve_ivp failed; ``err.result`` holds the partial result.
     """
-    from scipy.integrate import solve_ivp
-
-    from . import invariants as inv
-    from .chain import residual
-    from .crossing import CROSSING_CODES, cross_joint
-    from .initial import check_s0, starting_string, straight_state
-
     S0 = check_s0(params, S0)
     if not (t_end > 0 and math.isfinite(t_end)):
         raise ValueError(f"t_end={t_end!r} must be a finite time > 0 s")
     wall0 = time.perf_counter()
-    N, M, Lc = params.n_particles, params.n_particles + 1, params.string_length
-    m, minv, ws, lam, _ = _arrays(params, True)
-    mode = CROSSING_CODES[params.crossing]
-    atol_v = atol_vector(params, atol)
+    sys = build_system(params)
     Y = straight_state(params, S0)
     k, joined = starting_string(params, S0, Y)
-    ts, Ys, ks, crossings = [0.0], [Y.copy()], [k], []
-    t, nfev, end = 0.0, 0, joined or "t_end"
     grid = np.arange(1, int(t_end // dt_out) + 1) * dt_out
-    while joined is None and t < t_end:
-        t_eval = grid[(grid > t) & (grid < t_end)]
-        t_eval = np.append(t_eval, t_end)
-        opts = {} if first_step is None else {"first_step": min(first_step, t_end - t)}
-        sol = solve_ivp(rhs_factory(params, k, True), (t, t_end), Y.ravel(), method="DOP853",
-                        t_eval=t_eval, events=joint_events(params, k), rtol=rtol, atol=atol_v,
-                        **opts)
-        nfev += sol.nfev
-        if sol.status < 0:
-            raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1] if sol.t.size else t} s: {sol.message}")
-        # scipy returns an empty list, not an array, when no t_eval point preceded the event
-        t_seg = np.asarray(sol.t, dtype=float)
-        for j in range(t_seg.size):
-            ts.append(float(t_seg[j]))
-            Ys.append(sol.y[:, j].reshape(2 * M, 2))
-            ks.append(k)
-        if sol.status == 0:
-            t = t_end
-            Y = sol.y[:, -1].reshape(2 * M, 2).copy()
-            break
-        forward = sol.t_events[0].size > 0
-        which = 0 if forward else 1
-        t = float(sol.t_events[which][0])
-        Y = np.ascontiguousarray(sol.y_events[which][0]).reshape(2 * M, 2).copy()
-        ts.append(t)
-        Ys.append(Y.copy())
-        ks.append(k)
-        J = k if forward else k - 1
-        if J in (0, N - 1):
-            end = "subsatellite" if J == N - 1 else "mother"
-            break
-        k, _, cstat = cross_joint(Y[:M], Y[M:], minv, J, forward, mode, ws, lam)
-        if cstat != 0:
-            raise RuntimeError(f"at t = {t} s the crossing map left the crawler no speed past joint {J}")
-        crossings.append((t, J, 1 if forward else -1))
-        ts.append(t)
-        Ys.append(Y.copy())
-        ks.append(k)
-    wall = time.perf_counter() - wall0
-    Ya = np.asarray(Ys)
-    E = inv.energy(Ya, m, params.mean_motion, params.mu, params.orbit_radius)
-    scale = m.sum() * params.mean_motion ** 2 * params.length ** 2
-    res = max(residual(Ya[i, :M], int(ks[i]), Lc) for i in range(len(ts)))
-    return {"t": np.asarray(ts), "Y": Ya, "k": np.asarray(ks), "crossings": crossings, "end": end,
-            "t_final": t, "nfev": nfev, "wall_time": wall,
-            "energy_drift": float(np.max(np.abs(E - E[0])) / scale), "max_residual": float(res)}
-
-
-def dense_rhs_factory(params: TetherParams, k: int, with_crawler: bool = True) -> Callable:
-    """``f(t, y_flat)`` of the dense KKT reference (``tetherlib.dense``), same use as ``scipy_rhs``."""
-    from .dense import dense_rhs
-    from .initial import GRAVITY_CODES, system_arrays
-
-    _, minv = system_arrays(params, with_crawler=with_crawler)
-    return dense_rhs(minv, k, params.mean_motion, params.mu, params.orbit_radius,
-                     GRAVITY_CODES[params.gravity])
+    integ = _ScipyIntegrator(params, rhs_factory, rtol, atol, grid, first_step)
+    log = run_segments(sys, Y, k, float(t_end), integ, crossing_name=params.crossing, joined=joined)
+    stats = {"rhs_evaluations": integ.nfev, "segments": integ.segments,
+             "wall_time": time.perf_counter() - wall0}
+    M = sys.m.shape[0]
+    samples = (integ.t, np.asarray(integ.Y).reshape(len(integ.t), 2 * M, 2), integ.k)
+    result = collect_result(params, S0, sys, samples, log, 0.0, stats)
+    result.max_residual = float(np.max(result.residual))
+    if log.failure is not None:
+        raise SimulationError(log.failure + "; the partial result is on this exception's .result", result)
+    return result

@@ -18,7 +18,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-from .result import SimulationResult
+from ..model.result import SimulationResult
 
 BODIES = ("mother", "subsatellite", "crawler")
 COLORS = {"mother": "tab:blue", "subsatellite": "tab:green", "crawler": "tab:red"}

@@ -30,10 +30,10 @@ def study_explorer(view: str = "trajectories", n_particles: int = 6, S0: float =
     import matplotlib.pyplot as plt
 
     from . import study_plots as sp
-    from .params import MAST
-    from .result import SimulationError
-    from .simulate import simulate
-    from .studies import escape_law
+    from ..model.params import MAST
+    from ..model.result import SimulationError
+    from ..model.simulate import simulate
+    from ..analysis.closed_forms import escape_law
 
     def show(N, S0, crossing, lumping, gravity):
         p = MAST.with_(n_particles=N, crossing=crossing, lumping=lumping, gravity=gravity)

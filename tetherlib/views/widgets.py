@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
-from .params import MAST, TetherParams
-from .result import SimulationError, SimulationResult
-from .simulate import simulate
+from ..model.params import MAST, TetherParams
+from ..model.result import SimulationError, SimulationResult
+from ..model.simulate import simulate
 
 #: discretisations offered by default (N = 6 is the paper's six-mass model, 101 its main one)
 N_OPTIONS = (6, 11, 21, 51, 101)
@@ -173,15 +173,15 @@ def full_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int | None 
     """
     import ipywidgets as W
 
-    from .params import CROSSING_OPTIONS, GRAVITY_OPTIONS, LUMPING_OPTIONS
+    from ..model.options import choices
 
     draw = _plotter(plot)
     N = params.n_particles if N is None else int(N)
     runs = _Runs()
     controls = _s0_n_controls(params, S0, N, s0_range, n_options) | {
-        "crossing": W.Dropdown(options=CROSSING_OPTIONS, value=params.crossing, description="crossing"),
-        "lumping": W.Dropdown(options=LUMPING_OPTIONS, value=params.lumping, description="lumping"),
-        "gravity": W.Dropdown(options=GRAVITY_OPTIONS, value=params.gravity, description="gravity"),
+        "crossing": W.Dropdown(options=choices("crossing"), value=params.crossing, description="crossing"),
+        "lumping": W.Dropdown(options=choices("lumping"), value=params.lumping, description="lumping"),
+        "gravity": W.Dropdown(options=choices("gravity"), value=params.gravity, description="gravity"),
     }
 
     def compute(S0, N, crossing, lumping, gravity):
