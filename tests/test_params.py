@@ -44,13 +44,13 @@ def test_frozen():
 
 
 @pytest.mark.parametrize("field,value,fragment", [
-    ("altitude", 0.0, "altitude=0.0"), ("altitude", -1.0, "must be > 0"), ("length", 0.0, "length"),
+    ("altitude", 0.0, "altitude=0.0"), ("altitude", -1.0, "allowed range 1000 <= altitude"), ("length", 0.0, "length"),
     ("line_density", -1e-4, "line_density"), ("m_mother", 0.0, "m_mother"), ("m_sub", -1.0, "m_sub"),
     ("m_crawler", 0.0, "m_crawler"), ("n_particles", 1, "n_particles=1"), ("n_particles", 2.5, "integer"),
     ("n_particles", True, "n_particles"), ("lumping", "even", "lumping='even'"),
     ("gravity", "J2", "gravity='J2'"), ("crossing", "sticky", "crossing='sticky'"),
     ("length", float("nan"), "not finite"), ("m_sub", float("inf"), "not finite"), ("mu", "x", "mu='x'"),
-    ("line_density", 0.0, "massless interior"),
+    ("line_density", 0.0, "interior particles of 0 kg"),
 ])
 def test_bad_parameters_raise_naming_field(field, value, fragment):
     with pytest.raises(ValueError) as err:

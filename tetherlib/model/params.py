@@ -35,6 +35,30 @@ def _check_positive(name: str, value) -> float:
     return v
 
 
+#: allowed range (low, high, unit) of every real field: beyond them the model is meaningless or
+#: double precision overflows (altitude 1e300) or divides by zero (length 1e-300)
+RANGES = {
+    "altitude": (1.0e3, 1.0e9, "m"),
+    "length": (1.0, 1.0e8, "m"),
+    "line_density": (0.0, 1.0e3, "kg/m"),
+    "m_mother": (1.0e-6, 1.0e9, "kg"),
+    "m_sub": (1.0e-6, 1.0e9, "kg"),
+    "m_crawler": (1.0e-6, 1.0e9, "kg"),
+    "mu": (1.0e5, 1.0e21, "m^3/s^2"),
+    "r_earth": (1.0, 1.0e9, "m"),
+}
+MAX_PARTICLES = 1_000_000  #: largest n_particles
+MIN_PARTICLE_MASS = 1.0e-9  #: kg, lightest interior particle rho * Lc (the chain solve needs it)
+
+
+def _check_range(name: str, value) -> float:
+    lo, hi, unit = RANGES[name]
+    v = _check_finite(name, value)
+    if not lo <= v <= hi or (lo == 0.0 and v < 0.0):
+        raise ValueError(f"{name}={value!r} is outside the allowed range {lo:g} <= {name} <= {hi:g} {unit}")
+    return v
+
+
 def _check_option(name: str, value, allowed) -> str:
     if value not in allowed:
         raise ValueError(f"{name}={value!r} is not allowed; choose one of {', '.join(map(repr, allowed))}")
@@ -46,7 +70,9 @@ class TetherParams:
     """A flexible tether of N particles joined by massless rigid strings, with a crawler.
 
     All quantities are SI. Construct with keywords; every field is validated and a bad value
-    raises ``ValueError`` naming the field, the value and what is allowed.
+    raises ``ValueError`` naming the field, the value and what is allowed (``RANGES``: e.g.
+    altitude 1e3 ... 1e9 m, length 1 m ... 1e8 m and below the altitude, masses 1e-6 ... 1e9 kg,
+    2 <= n_particles <= 1e6, interior particles of at least 1e-9 kg).
 
     Parameters
     ----------
@@ -94,15 +120,16 @@ class TetherParams:
     _masses: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        for name in ("altitude", "length", "m_mother", "m_sub", "m_crawler", "mu", "r_earth"):
-            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
-        rho = _check_finite("line_density", self.line_density)
-        if rho < 0.0:
-            raise ValueError(f"line_density={self.line_density!r} must be >= 0")
-        object.__setattr__(self, "line_density", rho)
+        for name in RANGES:
+            object.__setattr__(self, name, _check_range(name, getattr(self, name)))
+        rho = self.line_density
+        if self.length >= self.altitude:
+            raise ValueError(f"length={self.length!r} m must be below altitude={self.altitude!r} m: "
+                             "the tether hanging below the centre of mass would reach the ground")
         n = self.n_particles
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-            raise ValueError(f"n_particles={n!r} must be an integer >= 2 (end bodies included)")
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 2 <= n <= MAX_PARTICLES:
+            raise ValueError(f"n_particles={n!r} must be an integer, 2 <= n_particles <= {MAX_PARTICLES} "
+                             "(end bodies included)")
         object.__setattr__(self, "n_particles", int(n))
         for name in OPTIONS:
             _check_option(name, getattr(self, name), choices(name))
@@ -111,11 +138,12 @@ class TetherParams:
         if self.lumping == "conserve":
             m[0] += 0.5 * rho * self.string_length
             m[-1] += 0.5 * rho * self.string_length
-        if np.any(m <= 0.0):
+        if n > 2 and rho * self.string_length < MIN_PARTICLE_MASS:
             # rho = 0 with interior particles leaves massless particles: the chain is singular.
             raise ValueError(
-                f"line_density={rho!r} gives massless interior particles for n_particles={n}; "
-                "use line_density > 0 or n_particles=2")
+                f"line_density={rho!r} kg/m gives interior particles of {rho * self.string_length:.3g} kg "
+                f"for n_particles={n}, below {MIN_PARTICLE_MASS:g} kg; use a larger line_density, "
+                "fewer particles, or n_particles=2")
         m.setflags(write=False)
         object.__setattr__(self, "_masses", m)
 
