@@ -24,7 +24,7 @@ def _compiled(params, Y, k, t_stop, t_out=(), *, t0=0.0, h0=1.0, proj_tol=NO_PRO
     sys = build_system(params)
     t_out = np.asarray(t_out, dtype=float)
     out_Y = np.zeros((t_out.size,) + Y.shape)
-    ctl = ig.Control(rtol, ATOL, ATOL * sys.n, t_stop - t0, proj_tol)
+    ctl = ig.Control(rtol, ATOL, ATOL * sys.n, ATOL, t_stop - t0, proj_tol)
     ret = ig.integrate_segment(t0, Y.copy(), t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 0)
     return ret, out_Y
 

@@ -171,11 +171,11 @@ def paper_crossing(pos, vel, J, forward, sys):
 def cross_joint(t, Y, J, forward, sys):
     """The crawler at joint J (time t, s) moves onto the next string: apply ``sys.crossing``.
 
-    Acts in place on the state ``Y`` (2M, 2); returns (new string, sdot after (m/s), status).
+    Acts in place on the state ``Y`` (2M + n_acc, 2); returns (new string, sdot after (m/s), status).
     """
-    M = Y.shape[0] // 2
+    M = sys.minv.shape[0]
     pos = Y[:M]
-    vel = Y[M:]
+    vel = Y[M:2 * M]
     if sys.crossing == CROSS_PAPER:
         return paper_crossing(pos, vel, J, forward, sys)
     return impulse_crossing(pos, vel, J, forward, sys)

@@ -21,10 +21,11 @@ from .geometry import crawler_sigma
 
 @njit(cache=True)
 def rhs(t, Y, F, k, sys):
-    """Time derivative of the state Y (shape (2M, 2)) at time t (s) into F."""
+    """Time derivative of the state Y (shape (2M + n_acc, 2)) at time t (s) into F."""
     M = sys.minv.shape[0]
-    F[:M] = Y[M:]
-    rigid.accel(t, Y[:M], Y[M:], k, sys, F[M:])
+    F[:M] = Y[M:2 * M]
+    F[2 * M:] = 0.0
+    rigid.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
 
 
 @njit(cache=True)
@@ -41,7 +42,7 @@ def restore(Y, k, sys, tol):
     """
     M = sys.minv.shape[0]
     r = rigid.project_positions(Y[:M], k, sys, tol, 5)
-    rigid.project_velocities(Y[:M], Y[M:], k, sys)
+    rigid.project_velocities(Y[:M], Y[M:2 * M], k, sys)
     return r
 
 
@@ -50,7 +51,7 @@ def tensions(t, Y, k, sys, acc, out):
     """String tensions (N-1,) of state Y into ``out``, N; ``acc`` is (M, 2) scratch."""
     M = sys.minv.shape[0]
     pos = Y[:M]
-    rigid.accel(t, pos, Y[M:], k, sys, acc)
+    rigid.accel(t, pos, Y[M:2 * M], k, sys, acc)
     for j in range(1, M - 1):
         dx = pos[j, 0] - pos[j - 1, 0]
         dy = pos[j, 1] - pos[j - 1, 1]

@@ -29,14 +29,15 @@ COEFFS = tuple(np.ascontiguousarray(a, dtype=np.float64)
 class Control(NamedTuple):
     """Error and constraint control of a segment (what ``simulate`` validates and passes on).
 
-    rtol: relative tolerance; atol_pos (m) and atol_vel (m/s): absolute tolerances on positions
-    and velocities; max_step: largest step, s; proj_tol: residual (m) above which the state is
-    projected back onto the constraints.
+    rtol: relative tolerance; atol_pos (m), atol_vel (m/s) and atol_acc (J): absolute
+    tolerances on positions, velocities and accumulated energies; max_step: largest step, s;
+    proj_tol: residual (m) above which the state is projected back onto the constraints.
     """
 
     rtol: float
     atol_pos: float
     atol_vel: float
+    atol_acc: float
     max_step: float
     proj_tol: float
 
@@ -83,13 +84,12 @@ MAX_FACTOR = 10.0
 
 
 @njit(cache=True)
-def _err_norm(K, h, Y, Ynew, rtol, atol_pos, atol_vel, E3, E5):
+def _err_norm(K, h, Y, Ynew, rtol, atol_pos, atol_vel, atol_acc, M, E3, E5):
     M2 = Y.shape[0]
-    half = M2 // 2
     s5 = 0.0
     s3 = 0.0
     for i in range(M2):
-        a = atol_pos if i < half else atol_vel
+        a = atol_pos if i < M else (atol_vel if i < 2 * M else atol_acc)
         for c in range(2):
             sc = a + rtol * max(abs(Y[i, c]), abs(Ynew[i, c]))
             e5 = 0.0
@@ -147,9 +147,8 @@ def _dense_eval(Fd, Y, x, out):
 
 
 @njit(cache=True)
-def _dense_sigma(Fd, Y, x, k, rows):
+def _dense_sigma(Fd, Y, x, k, N, rows):
     # Evaluates only the three bodies that define sigma; rows is a (3, 2) scratch array.
-    N = Y.shape[0] // 2 - 1
     idx = (k - 1, k, N)
     for r in range(3):
         i = idx[r]
@@ -168,7 +167,7 @@ def _dense_sigma(Fd, Y, x, k, rows):
 
 
 @njit(cache=True)
-def _locate(Fd, Y, k, target, a, b, ga, gb, rows):
+def _locate(Fd, Y, k, N, target, a, b, ga, gb, rows):
     """Root of sigma(x) - target in [a, b] (ga, gb of opposite signs) by the Illinois method.
 
     Returns the bracket end on the far side of the root: the crawler has reached the joint.
@@ -179,7 +178,7 @@ def _locate(Fd, Y, k, target, a, b, ga, gb, rows):
         x = (a * gb - b * ga) / (gb - ga) if gb != ga else 0.5 * (a + b)
         if not (a < x < b):
             x = 0.5 * (a + b)
-        gx = _dense_sigma(Fd, Y, x, k, rows) - target
+        gx = _dense_sigma(Fd, Y, x, k, N, rows) - target
         if gx == 0.0:
             return x
         if (gx > 0.0) == (gb > 0.0):
@@ -198,29 +197,46 @@ def _locate(Fd, Y, k, target, a, b, ga, gb, rows):
 
 
 N_SCAN = 16
+#: sigma within ROUND_OFF * Lc of an end of its string is on that end (as ``starting_string``)
+ROUND_OFF = 1e-9
 
 
 @njit(cache=True)
-def _find_event(Fd, Y, k, Lc, sig0, rows):
+def _on_string(sig, Lc):
+    # a crawler beyond an end of its string by round-off only is on that end
+    if -ROUND_OFF * Lc <= sig < 0.0:
+        return 0.0
+    if Lc < sig <= Lc * (1.0 + ROUND_OFF):
+        return Lc
+    return sig
+
+
+@njit(cache=True)
+def _find_event(Fd, Y, k, N, Lc, sig0, rows):
     """First time in the step at which the crawler leaves its string, by scanning the dense output.
 
     Returns (status, x): REACHED_T_STOP if it stays on the string, EVENT_FORWARD/BACKWARD with
     the located x in [0, 1], or FAIL_ZENO when it leaves again at once after a crossing.
+    A step that begins exactly on an end (just crossed, or started on a joint) and is still
+    there to round-off (ROUND_OFF * Lc) at a scanned instant has not arrived there again.
     """
+    tiny = ROUND_OFF * Lc
     xa, sa = 0.0, sig0
     for i in range(1, N_SCAN + 1):
         xb = i / N_SCAN
-        sb = _dense_sigma(Fd, Y, xb, k, rows)
+        sb = _dense_sigma(Fd, Y, xb, k, N, rows)
         if sb >= Lc or sb <= 0.0:
             target = Lc if sb >= Lc else 0.0
             status = EVENT_FORWARD if sb >= Lc else EVENT_BACKWARD
+            if sa == target and abs(sb - target) <= tiny:
+                continue
             if sa == target:
                 # the step began on this very end (just crossed): find an instant inside first
                 xi = xb
                 found = False
                 for _ in range(60):
                     xi *= 0.5
-                    si = _dense_sigma(Fd, Y, xi, k, rows)
+                    si = _dense_sigma(Fd, Y, xi, k, N, rows)
                     if 0.0 < si < Lc:
                         found = True
                         break
@@ -228,7 +244,7 @@ def _find_event(Fd, Y, k, Lc, sig0, rows):
                 if not found:
                     return FAIL_ZENO, 0.0
                 xa, sa = xi, si
-            return status, _locate(Fd, Y, k, target, xa, xb, sa - target, sb - target, rows)
+            return status, _locate(Fd, Y, k, N, target, xa, xb, sa - target, sb - target, rows)
         xa, sa = xb, sb
     return REACHED_T_STOP, 1.0
 
@@ -254,10 +270,10 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
     Returns a ``Segment``.
     """
     A, Bc, C, E3, E5, D = COEFFS
-    rtol, atol_pos, atol_vel, max_step, proj_tol = ctl
+    rtol, atol_pos, atol_vel, atol_acc, max_step, proj_tol = ctl
     Lc = sys.Lc
     M2 = Y0.shape[0]
-    M = M2 // 2
+    M = sys.minv.shape[0]
     K = np.zeros((16, M2, 2))
     Fd = np.zeros((7, M2, 2))
     Y = Y0.copy()
@@ -274,7 +290,7 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
     if h <= 0.0:
         h = min(max_step, 1.0)
     if k > 0:
-        sig = crawler_sigma(Y[:M], k)
+        sig = _on_string(crawler_sigma(Y[:M], k), Lc)
     else:
         sig = 0.5 * Lc
     while True:
@@ -306,7 +322,7 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
             if not np.all(np.isfinite(K[N_STAGES])) or not np.all(np.isfinite(Ynew)):
                 err = np.inf
             else:
-                err = _err_norm(K, hh, Y, Ynew, rtol, atol_pos, atol_vel, E3, E5)
+                err = _err_norm(K, hh, Y, Ynew, rtol, atol_pos, atol_vel, atol_acc, M, E3, E5)
             if err < 1.0:
                 if err == 0.0:
                     fac = MAX_FACTOR
@@ -341,7 +357,7 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
             _dense_coeffs(K, t, Y, Ynew, hh, A, C, D, Fd, tmp, k, sys)
             n_rhs += 3
             if near:
-                status, x_ev = _find_event(Fd, Y, k, Lc, sig, rows)
+                status, x_ev = _find_event(Fd, Y, k, M - 1, Lc, sig, rows)
                 if status == FAIL_ZENO:
                     return Segment(FAIL_ZENO, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
             t_ev = t + x_ev * hh
@@ -373,4 +389,4 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
         else:
             K[0] = K[N_STAGES]
         if k > 0:
-            sig = crawler_sigma(Y[:M], k)
+            sig = _on_string(crawler_sigma(Y[:M], k), Lc)

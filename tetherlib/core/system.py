@@ -11,6 +11,9 @@ reference circular orbit (origin on the reference orbit, X radially outward, Y a
 reference orbital velocity, axes rotating at the orbital rate n). Rows 0..N-1 are the positions
 of tether particles 0 (mother) .. N-1 (subsatellite), row N the crawler, rows M..2M-1 the
 velocities in the same order. ``k`` is the string carrying the crawler (1..N-1; 0: no crawler).
+A model that does non-conservative work appends ``System.n_acc`` accumulator rows (2M..2M+n_acc-1)
+whose time derivatives are powers, W: the integrator integrates them with the motion, so that
+the energy balance closes to the integration tolerance (slots below).
 """
 from __future__ import annotations
 
@@ -30,6 +33,12 @@ CROSS_PAPER = 2  #: the paper's Eqs. 14-15 as printed, then a projection
 # tether models
 TETHER_RIGID = 0  #: massless rigid strings (bilateral constraints)
 
+# accumulator slots (row offset from 2M, column): energies in J
+ACC_ROWS = 2  #: accumulator rows a model with any of them appends
+ACC_DISSIPATED = (0, 0)  #: energy dissipated inside the tether (string damping)
+ACC_DRIVE_WORK = (0, 1)  #: work done by the crawler's drive on the system
+ACC_FRICTION = (1, 0)  #: energy lost to friction between the crawler and the tether
+
 
 class System(NamedTuple):
     """Inputs of the compiled kernels for one tether (SI units throughout).
@@ -47,6 +56,8 @@ class System(NamedTuple):
         reference orbit radius (m).
     gravity, crossing, tether : int
         Codes of the gravity model, the joint-crossing map and the tether model (above).
+    n_acc : int
+        Accumulator rows appended to the state (0, or ``ACC_ROWS``).
     ws : ndarray (5, N-1)
         Work arrays of the multiplier solve (tridiagonal, border, Thomas sweep).
     lam : ndarray (N,)
@@ -62,6 +73,7 @@ class System(NamedTuple):
     gravity: int
     crossing: int
     tether: int
+    n_acc: int
     ws: np.ndarray
     lam: np.ndarray
 

@@ -47,12 +47,17 @@ class SimulationResult:
     tension : ndarray (n, N-1)
         String tensions, N (negative: the string pushes; a real tether would go slack).
     energy, angular_momentum : ndarray (n,)
-        Total energy (J) and angular momentum about the Earth's centre (kg m^2/s), each
-        relative to the reference orbit's constant (see ``tetherlib.invariants``).
+        Total mechanical energy (kinetic, gravitational and any strain energy, J) and angular
+        momentum about the Earth's centre (kg m^2/s), each relative to the reference orbit's
+        constant (see ``tetherlib.model.invariants``).
     jacobi : ndarray (n,)
         Jacobi integral of the Hill frame (the invariant for ``gravity="linear"``), J.
     residual : ndarray (n,)
         Constraint residual of the stored states, m.
+    dissipated, drive_work, friction_loss : ndarray (n,)
+        Since t = 0, J: energy dissipated inside the tether, work done by the crawler's drive
+        on the system, energy lost to friction between crawler and tether (zeros for a model
+        without them). The energy balance is E - E0 = drive_work - friction_loss - dissipated.
     is_event : ndarray (n,) bool
         True for samples taken at a crossing or at the arrival.
     crossings : structured ndarray
@@ -79,6 +84,9 @@ class SimulationResult:
     angular_momentum: np.ndarray
     jacobi: np.ndarray
     residual: np.ndarray
+    dissipated: np.ndarray
+    drive_work: np.ndarray
+    friction_loss: np.ndarray
     is_event: np.ndarray
     crossings: np.ndarray
     end: str
@@ -135,9 +143,20 @@ class SimulationResult:
         return float(self.masses.sum() * p.mean_motion * p.length**2)
 
     @property
-    def energy_drift(self) -> float:
-        """max |E - E0| / (M n^2 L^2); with gravity='linear' the Jacobi integral's drift."""
+    def energy_balance(self) -> np.ndarray:
+        """E + dissipated + friction_loss - drive_work (n,), J: constant for an exact integration.
+
+        E is the energy (the Jacobi integral with gravity='linear'). The work terms are those of
+        internal forces along the tether, the same in the inertial and the rotating frame.
+        """
         q = self.jacobi if self.params.gravity == "linear" else self.energy
+        return q + self.dissipated + self.friction_loss - self.drive_work
+
+    @property
+    def energy_drift(self) -> float:
+        """max |balance - balance0| / (M n^2 L^2) (see :attr:`energy_balance`); without dissipation
+        or drive, the drift of the energy (the Jacobi integral with gravity='linear')."""
+        q = self.energy_balance
         return float(np.max(np.abs(q - q[0])) / self.energy_scale)
 
     @property
@@ -255,7 +274,7 @@ class SimulationResult:
 
     # -- persistence ---------------------------------------------------------------------
     _ARRAYS = ("t", "Y", "k", "sigma", "s", "tension", "energy", "angular_momentum", "jacobi",
-               "residual", "is_event", "crossings")
+               "residual", "dissipated", "drive_work", "friction_loss", "is_event", "crossings")
 
     def save(self, path) -> Path:
         """Write every array and the metadata to a ``.npz`` file (lossless); returns the path."""

@@ -17,7 +17,7 @@ from ..core import integrator as ci
 from ..core.crossing import STUCK, cross_joint
 from ..core.dynamics import diagnose
 from ..core.geometry import bend_angle, joint_geometry
-from ..core.system import System
+from ..core.system import ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRICTION, System
 from . import invariants as inv
 from .params import TetherParams
 from .result import CROSSING_DTYPE, SimulationResult
@@ -62,6 +62,8 @@ class RunLog:
 def crossing_record(t, J, forward, pre, post, sys: System, bend, sdot_before, sdot_after) -> tuple:
     """One row of ``tetherlib.model.result.CROSSING_DTYPE`` for a crossing from ``pre`` to ``post``."""
     m, n, R0 = sys.m, sys.n, sys.R0
+    M2 = 2 * m.shape[0]
+    pre, post = pre[:M2], post[:M2]
     dke = float(inv.kinetic_energy(post, m, n, R0) - inv.kinetic_energy(pre, m, n, R0))
     dp = float(np.linalg.norm(inv.linear_momentum(post, m, n) - inv.linear_momentum(pre, m, n)))
     dh = float(inv.angular_momentum(post, m, n, R0) - inv.angular_momentum(pre, m, n, R0))
@@ -151,13 +153,20 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
     t_grid, Y_grid, k_grid = samples
     n_grid = len(t_grid)
     M = sys.m.shape[0]
+    rows = 2 * M + sys.n_acc
     ts = np.concatenate([np.asarray(t_grid, dtype=float), np.asarray(log.t)])
-    Ys = np.concatenate([np.asarray(Y_grid, dtype=float).reshape(n_grid, 2 * M, 2), np.asarray(log.Y)])
+    Ys = np.concatenate([np.asarray(Y_grid, dtype=float).reshape(n_grid, rows, 2), np.asarray(log.Y)])
     ks = np.concatenate([np.asarray(k_grid, dtype=np.int64), np.asarray(log.k, dtype=np.int64)])
     is_ev = np.concatenate([np.zeros(n_grid, bool), np.ones(len(log.t), bool)])
     is_ev[n_grid] = False  # t = 0 is the initial state, not an event
     order = np.argsort(ts, kind="stable")
     ts, Ys, ks, is_ev = ts[order], Ys[order], ks[order], is_ev[order]
+    work = {name: np.zeros(ts.size) for name in ("dissipated", "drive_work", "friction_loss")}
+    if sys.n_acc:
+        for name, (row, col) in (("dissipated", ACC_DISSIPATED), ("drive_work", ACC_DRIVE_WORK),
+                                 ("friction_loss", ACC_FRICTION)):
+            work[name] = Ys[:, 2 * M + row, col].copy()
+        Ys = np.ascontiguousarray(Ys[:, :2 * M])
     N = params.n_particles
     tension = np.zeros((ts.size, N - 1))
     sigma = np.zeros(ts.size)
@@ -168,6 +177,6 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
     return SimulationResult(
         params=params, S0=S0, t=ts, Y=Ys, k=ks, sigma=sigma, s=s_arc, tension=tension,
         energy=inv.energy(Ys, m, n, mu, R0), angular_momentum=inv.angular_momentum(Ys, m, n, R0),
-        jacobi=inv.jacobi_linear(Ys, m, n), residual=res,
+        jacobi=inv.jacobi_linear(Ys, m, n), residual=res, **work,
         is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE),
         end=log.end, t_final=log.t_final, max_residual=float(max_residual), stats=stats)

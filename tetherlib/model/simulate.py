@@ -79,12 +79,13 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
                     max_output_bytes, initial)
     wall0 = time.perf_counter()
     sys = build_system(params, with_crawler=run["k"] > 0)
-    ctl = ci.Control(run["rtol"], run["atol"], run["atol"] * sys.n, run["max_step"], run["proj_tol"])
+    ctl = control(sys, params, run["rtol"], run["atol"], run["max_step"], run["proj_tol"])
     stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"])
+    Y0 = with_accumulators(run["Y"], sys)
     with _SigintFlag() as flag:
         stepper.interrupted = flag
         try:
-            log = run_segments(sys, run["Y"], run["k"], run["t_end"], stepper,
+            log = run_segments(sys, Y0, run["k"], run["t_end"], stepper,
                                crossing_name=params.crossing, joined=run["joined"])
         finally:
             stepper.close()
@@ -97,6 +98,20 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     if log.failure is not None:
         raise SimulationError(log.failure + "; the partial result is on this exception's .result", result)
     return result
+
+
+def control(sys, params: TetherParams, rtol: float, atol: float, max_step: float, proj_tol: float) -> ci.Control:
+    """The integrator's tolerances: atol (m) on positions, atol * n (m/s) on velocities, and
+    atol * M n^2 L (J) on accumulated energies (atol / L of the energy scale M n^2 L^2)."""
+    scale = float(sys.m.sum()) * sys.n**2 * params.length
+    return ci.Control(rtol, atol, atol * sys.n, atol * scale, max_step, proj_tol)
+
+
+def with_accumulators(Y: np.ndarray, sys) -> np.ndarray:
+    """The state with the system's accumulator rows (zero at the start) appended."""
+    if sys.n_acc == 0:
+        return Y
+    return np.concatenate([Y, np.zeros((sys.n_acc, 2))])
 
 
 def output_grid(t_end: float, dt_out: float) -> np.ndarray:
@@ -209,7 +224,7 @@ class _CompiledIntegrator:
     def __init__(self, sys, ctl, grid, max_steps, progress):
         M = sys.minv.shape[0]
         self.sys, self.ctl, self.grid, self.max_steps = sys, ctl, grid, max_steps
-        self.out_Y = np.zeros((grid.size, 2 * M, 2))
+        self.out_Y = np.zeros((grid.size, 2 * M + sys.n_acc, 2))
         self.grid_k = np.zeros(grid.size, dtype=np.int64)
         self.i_out, self.h = 0, 0.0
         self.chunk = max(200, int(2_000_000 // M))

@@ -43,4 +43,4 @@ def build_system(params: TetherParams, with_crawler: bool = True) -> cs.System:
         m=m, minv=minv, Lc=float(params.string_length), n=float(params.mean_motion),
         mu=float(params.mu), R0=float(params.orbit_radius),
         gravity=CODES["gravity"][params.gravity], crossing=CODES["crossing"][params.crossing],
-        tether=cs.TETHER_RIGID, ws=ws, lam=lam)
+        tether=cs.TETHER_RIGID, n_acc=0, ws=ws, lam=lam)

@@ -189,7 +189,7 @@ def scipy_simulate(params: TetherParams, S0: float, t_end: float, *, rhs_factory
     stats = {"rhs_evaluations": integ.nfev, "segments": integ.segments,
              "wall_time": time.perf_counter() - wall0}
     M = sys.m.shape[0]
-    samples = (integ.t, np.asarray(integ.Y).reshape(len(integ.t), 2 * M, 2), integ.k)
+    samples = (integ.t, np.asarray(integ.Y).reshape(len(integ.t), 2 * M + sys.n_acc, 2), integ.k)
     result = collect_result(params, S0, sys, samples, log, 0.0, stats)
     result.max_residual = float(np.max(result.residual))
     if log.failure is not None:
