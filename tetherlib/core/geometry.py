@@ -18,6 +18,18 @@ def crawler_sigma(pos, k):
 
 
 @njit(cache=True)
+def crawler_gradients(pos, k, N):
+    """Gradients of psi = d_k x w (crawler on the line of string k) on the crawler, p_k and
+    p_{k-1}, as (gcx, gcy, gkx, gky, gmx, gmy)."""
+    dx = pos[k, 0] - pos[k - 1, 0]
+    dy = pos[k, 1] - pos[k - 1, 1]
+    wx = pos[N, 0] - pos[k - 1, 0]
+    wy = pos[N, 1] - pos[k - 1, 1]
+    # perp(v) = (-v_y, v_x); grad_c = perp(d), grad_pk = -perp(w), grad_pk-1 = perp(w - d)
+    return (-dy, dx, wy, -wx, -(wy - dy), wx - dx)
+
+
+@njit(cache=True)
 def joint_geometry(pos, J, forward):
     """Old and new string indices and the unit vector of the new string (toward larger s)."""
     if forward:

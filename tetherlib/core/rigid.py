@@ -14,18 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .geometry import crawler_gradients
 from .gravity import applied_accel
-
-
-@njit(cache=True)
-def _crawler_jacobian(pos, k, N):
-    """Gradients of psi = d_k x w on the crawler, p_k and p_{k-1} (each a 2-vector)."""
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    wx = pos[N, 0] - pos[k - 1, 0]
-    wy = pos[N, 1] - pos[k - 1, 1]
-    # perp(v) = (-v_y, v_x); grad_c = perp(d), grad_pk = -perp(w), grad_pk-1 = perp(w - d)
-    return (-dy, dx, wy, -wx, -(wy - dy), wx - dx)
 
 
 @njit(cache=True)
@@ -44,7 +34,7 @@ def assemble(pos, minv, k, diag, off, bvec):
         bvec[j - 1] = 0.0
     if k == 0:
         return 1.0
-    gcx, gcy, gkx, gky, gmx, gmy = _crawler_jacobian(pos, k, N)
+    gcx, gcy, gkx, gky, gmx, gmy = crawler_gradients(pos, k, N)
     dx = pos[k, 0] - pos[k - 1, 0]
     dy = pos[k, 1] - pos[k - 1, 1]
     bvec[k - 1] = minv[k - 1] * (-(dx * gmx + dy * gmy)) + minv[k] * (dx * gkx + dy * gky)
@@ -108,7 +98,7 @@ def apply_constraint_forces(pos, minv, k, lam, lam_c, out):
         out[j - 1, 0] -= minv[j - 1] * lj * dx
         out[j - 1, 1] -= minv[j - 1] * lj * dy
     if k > 0:
-        gcx, gcy, gkx, gky, gmx, gmy = _crawler_jacobian(pos, k, N)
+        gcx, gcy, gkx, gky, gmx, gmy = crawler_gradients(pos, k, N)
         out[N, 0] += minv[N] * lam_c * gcx
         out[N, 1] += minv[N] * lam_c * gcy
         out[k, 0] += minv[k] * lam_c * gkx
@@ -127,7 +117,7 @@ def jacobian_times(pos, k, v, out):
         out[j - 1] = dx * (v[j, 0] - v[j - 1, 0]) + dy * (v[j, 1] - v[j - 1, 1])
     if k == 0:
         return 0.0
-    gcx, gcy, gkx, gky, gmx, gmy = _crawler_jacobian(pos, k, N)
+    gcx, gcy, gkx, gky, gmx, gmy = crawler_gradients(pos, k, N)
     return (gcx * v[N, 0] + gcy * v[N, 1] + gkx * v[k, 0] + gky * v[k, 1]
             + gmx * v[k - 1, 0] + gmy * v[k - 1, 1])
 
@@ -157,7 +147,7 @@ def accel(t, pos, vel, k, sys, acc):
         rhs[j - 1] = -(dvx * dvx + dvy * dvy) - rhs[j - 1]
     rc = 0.0
     if k > 0:
-        gcx, gcy, gkx, gky, gmx, gmy = _crawler_jacobian(pos, k, N)
+        gcx, gcy, gkx, gky, gmx, gmy = crawler_gradients(pos, k, N)
         ddx = vel[k, 0] - vel[k - 1, 0]
         ddy = vel[k, 1] - vel[k - 1, 1]
         dwx = vel[N, 0] - vel[k - 1, 0]
