@@ -20,7 +20,7 @@ from numba import njit
 
 from .geometry import bend_angle, joint_geometry
 from .rigid import project_velocities
-from .system import CROSS_ELASTIC, CROSS_PAPER
+from .system import CROSS_ELASTIC, CROSS_PAPER, TETHER_ELASTIC
 
 #: impulse_crossing status: the crawler goes on past the joint
 CROSSED = 0
@@ -30,9 +30,17 @@ STUCK = 1
 
 @njit(cache=True)
 def tether_mobility(pos, J, sys):
-    """2x2 mobility W of particle J in the tether alone: dv_J = W @ impulse, s/kg."""
+    """2x2 mobility W of particle J in the tether alone: dv_J = W @ impulse, s/kg.
+
+    Rigid strings pass an impulse on to the whole chain; elastic strings transmit forces, not
+    impulses, so on an elastic tether the particle alone takes it: W = I / m_J.
+    """
     minv = sys.minv
     W = np.zeros((2, 2))
+    if sys.tether == TETHER_ELASTIC:
+        W[0, 0] = minv[J]
+        W[1, 1] = minv[J]
+        return W
     v = np.zeros_like(pos)
     for a in range(2):
         v[:, :] = 0.0
@@ -90,10 +98,14 @@ def impulse_crossing(pos, vel, J, forward, sys):
     vel[N, 1] += mci * py
     vel[J, 0] -= minv[J] * px
     vel[J, 1] -= minv[J] * py
-    # Spread -P through the rigid strings: the tether's velocities satisfied J v = 0 before.
-    project_velocities(pos, vel, 0, sys)
     pos[N, 0] = pos[J, 0]
     pos[N, 1] = pos[J, 1]
+    if sys.tether == TETHER_ELASTIC:
+        # the crawler now moves along the new chord relative to particle J: its velocity
+        # constraint holds by construction, and no string carries an impulse
+        return new, sdot, status
+    # Spread -P through the rigid strings: the tether's velocities satisfied J v = 0 before.
+    project_velocities(pos, vel, 0, sys)
     project_velocities(pos, vel, new, sys)
     return new, sdot, status
 

@@ -6,7 +6,8 @@ model is one kernel module plus a branch here:
 - ``rhs(t, Y, F, k, sys)``: time derivative of the state;
 - ``residual(Y, k, sys)``: largest constraint violation, m;
 - ``restore(Y, k, sys, tol)``: project the state back onto the constraints;
-- ``tensions(t, Y, k, sys, out)``: string tensions, N.
+- ``tensions(t, Y, k, sys, out)``: string tensions, N;
+- ``string_coordinate(p_prev, p_next, c, sys)``: where the crawler is along its string, m.
 """
 from __future__ import annotations
 
@@ -15,13 +16,16 @@ import math
 import numpy as np
 from numba import njit
 
-from . import rigid
-from .geometry import crawler_sigma
+from . import elastic, rigid
+from .system import TETHER_ELASTIC
 
 
 @njit(cache=True)
 def rhs(t, Y, F, k, sys):
     """Time derivative of the state Y (shape (2M + n_acc, 2)) at time t (s) into F."""
+    if sys.tether == TETHER_ELASTIC:
+        elastic.rhs(t, Y, F, k, sys)
+        return
     M = sys.minv.shape[0]
     F[:M] = Y[M:2 * M]
     F[2 * M:] = 0.0
@@ -29,8 +33,33 @@ def rhs(t, Y, F, k, sys):
 
 
 @njit(cache=True)
+def string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys):
+    """Position of the crawler along its string from the string's first particle p0 to p1, m.
+
+    Rigid: the projection of c - p0 on the string (its length is Lc). Elastic: the material
+    coordinate Lc (w . d) / |d|^2, unstretched metres of tether, so that the joints are at 0
+    and Lc however the string is stretched.
+    """
+    dx = p1x - p0x
+    dy = p1y - p0y
+    wd = (cx - p0x) * dx + (cy - p0y) * dy
+    if sys.tether == TETHER_ELASTIC:
+        return sys.Lc * wd / (dx * dx + dy * dy)
+    return wd / math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def crawler_sigma(pos, k, sys):
+    """``string_coordinate`` of the crawler on string k for the positions ``pos`` (M, 2), m."""
+    N = sys.minv.shape[0] - 1
+    return string_coordinate(pos[k - 1, 0], pos[k - 1, 1], pos[k, 0], pos[k, 1], pos[N, 0], pos[N, 1], sys)
+
+
+@njit(cache=True)
 def residual(Y, k, sys):
     """Largest constraint violation of the positions in Y, m."""
+    if sys.tether == TETHER_ELASTIC:
+        return elastic.residual(Y[:sys.minv.shape[0]], k)
     return rigid.residual(Y[:sys.minv.shape[0]], k, sys.Lc)
 
 
@@ -41,6 +70,8 @@ def restore(Y, k, sys, tol):
     Returns the positions' residual after the projection, m.
     """
     M = sys.minv.shape[0]
+    if sys.tether == TETHER_ELASTIC:
+        return elastic.restore(Y[:M], Y[M:2 * M], k, sys, tol, 5)
     r = rigid.project_positions(Y[:M], k, sys, tol, 5)
     rigid.project_velocities(Y[:M], Y[M:2 * M], k, sys)
     return r
@@ -50,6 +81,9 @@ def restore(Y, k, sys, tol):
 def tensions(t, Y, k, sys, acc, out):
     """String tensions (N-1,) of state Y into ``out``, N; ``acc`` is (M, 2) scratch."""
     M = sys.minv.shape[0]
+    if sys.tether == TETHER_ELASTIC:
+        elastic.tensions(Y, sys, out)
+        return
     pos = Y[:M]
     rigid.accel(t, pos, Y[M:2 * M], k, sys, acc)
     for j in range(1, M - 1):
@@ -67,5 +101,5 @@ def diagnose(ts, Ys, ks, sys, tension, sigma, res):
     for i in range(Ys.shape[0]):
         k = ks[i]
         tensions(ts[i], Ys[i], k, sys, acc, tension[i])
-        sigma[i] = crawler_sigma(Ys[i, :M], k) if k > 0 else np.nan
+        sigma[i] = crawler_sigma(Ys[i, :M], k, sys) if k > 0 else np.nan
         res[i] = residual(Ys[i], k, sys)

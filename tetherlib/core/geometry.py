@@ -1,20 +1,9 @@
-"""Where the crawler is on its string, and the geometry of a joint (small pure kernels)."""
+"""Geometry of the crawler's constraint and of a joint (small pure kernels)."""
 from __future__ import annotations
 
 import math
 
 from numba import njit
-
-
-@njit(cache=True)
-def crawler_sigma(pos, k):
-    """Arc length of the crawler along string k from particle k-1, m (projection on the string)."""
-    N = pos.shape[0] - 1
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    wx = pos[N, 0] - pos[k - 1, 0]
-    wy = pos[N, 1] - pos[k - 1, 1]
-    return (wx * dx + wy * dy) / math.sqrt(dx * dx + dy * dy)
 
 
 @njit(cache=True)

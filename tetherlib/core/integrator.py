@@ -18,8 +18,8 @@ from numba import njit
 from typing import NamedTuple
 
 from . import dop853
-from .dynamics import residual, restore, rhs
-from .geometry import crawler_sigma
+from .dynamics import crawler_sigma, residual, restore, rhs, string_coordinate
+from .system import TETHER_ELASTIC
 
 N_STAGES = dop853.N_STAGES
 COEFFS = tuple(np.ascontiguousarray(a, dtype=np.float64)
@@ -147,7 +147,7 @@ def _dense_eval(Fd, Y, x, out):
 
 
 @njit(cache=True)
-def _dense_sigma(Fd, Y, x, k, N, rows):
+def _dense_sigma(Fd, Y, x, k, N, rows, sys):
     # Evaluates only the three bodies that define sigma; rows is a (3, 2) scratch array.
     idx = (k - 1, k, N)
     for r in range(3):
@@ -161,13 +161,11 @@ def _dense_sigma(Fd, Y, x, k, N, rows):
                 else:
                     v *= 1.0 - x
             rows[r, c] = v + Y[i, c]
-    dx = rows[1, 0] - rows[0, 0]
-    dy = rows[1, 1] - rows[0, 1]
-    return ((rows[2, 0] - rows[0, 0]) * dx + (rows[2, 1] - rows[0, 1]) * dy) / math.sqrt(dx * dx + dy * dy)
+    return string_coordinate(rows[0, 0], rows[0, 1], rows[1, 0], rows[1, 1], rows[2, 0], rows[2, 1], sys)
 
 
 @njit(cache=True)
-def _locate(Fd, Y, k, N, target, a, b, ga, gb, rows):
+def _locate(Fd, Y, k, N, target, a, b, ga, gb, rows, sys):
     """Root of sigma(x) - target in [a, b] (ga, gb of opposite signs) by the Illinois method.
 
     Returns the bracket end on the far side of the root: the crawler has reached the joint.
@@ -178,7 +176,7 @@ def _locate(Fd, Y, k, N, target, a, b, ga, gb, rows):
         x = (a * gb - b * ga) / (gb - ga) if gb != ga else 0.5 * (a + b)
         if not (a < x < b):
             x = 0.5 * (a + b)
-        gx = _dense_sigma(Fd, Y, x, k, N, rows) - target
+        gx = _dense_sigma(Fd, Y, x, k, N, rows, sys) - target
         if gx == 0.0:
             return x
         if (gx > 0.0) == (gb > 0.0):
@@ -212,7 +210,7 @@ def _on_string(sig, Lc):
 
 
 @njit(cache=True)
-def _find_event(Fd, Y, k, N, Lc, sig0, rows):
+def _find_event(Fd, Y, k, N, Lc, sig0, rows, sys):
     """First time in the step at which the crawler leaves its string, by scanning the dense output.
 
     Returns (status, x): REACHED_T_STOP if it stays on the string, EVENT_FORWARD/BACKWARD with
@@ -224,7 +222,7 @@ def _find_event(Fd, Y, k, N, Lc, sig0, rows):
     xa, sa = 0.0, sig0
     for i in range(1, N_SCAN + 1):
         xb = i / N_SCAN
-        sb = _dense_sigma(Fd, Y, xb, k, N, rows)
+        sb = _dense_sigma(Fd, Y, xb, k, N, rows, sys)
         if sb >= Lc or sb <= 0.0:
             target = Lc if sb >= Lc else 0.0
             status = EVENT_FORWARD if sb >= Lc else EVENT_BACKWARD
@@ -236,7 +234,7 @@ def _find_event(Fd, Y, k, N, Lc, sig0, rows):
                 found = False
                 for _ in range(60):
                     xi *= 0.5
-                    si = _dense_sigma(Fd, Y, xi, k, N, rows)
+                    si = _dense_sigma(Fd, Y, xi, k, N, rows, sys)
                     if 0.0 < si < Lc:
                         found = True
                         break
@@ -244,20 +242,24 @@ def _find_event(Fd, Y, k, N, Lc, sig0, rows):
                 if not found:
                     return FAIL_ZENO, 0.0
                 xa, sa = xi, si
-            return status, _locate(Fd, Y, k, N, target, xa, xb, sa - target, sb - target, rows)
+            return status, _locate(Fd, Y, k, N, target, xa, xb, sa - target, sb - target, rows, sys)
         xa, sa = xb, sb
     return REACHED_T_STOP, 1.0
 
 
 @njit(cache=True)
-def _along(Y, F, k, M):
+def _along(Y, F, k, M, sys):
     # sigma rate and acceleration of the crawler relative to particle k-1, along string k
+    # (for the elastic tether scaled to material metres: a bound for the event scan, not exact)
     N = M - 1
     dx = Y[k, 0] - Y[k - 1, 0]
     dy = Y[k, 1] - Y[k - 1, 1]
     ln = math.sqrt(dx * dx + dy * dy)
     v = ((Y[M + N, 0] - Y[M + k - 1, 0]) * dx + (Y[M + N, 1] - Y[M + k - 1, 1]) * dy) / ln
     a = ((F[M + N, 0] - F[M + k - 1, 0]) * dx + (F[M + N, 1] - F[M + k - 1, 1]) * dy) / ln
+    if sys.tether == TETHER_ELASTIC:
+        scale = sys.Lc / ln
+        return v * scale, a * scale
     return v, a
 
 
@@ -290,7 +292,7 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
     if h <= 0.0:
         h = min(max_step, 1.0)
     if k > 0:
-        sig = _on_string(crawler_sigma(Y[:M], k), Lc)
+        sig = _on_string(crawler_sigma(Y[:M], k, sys), Lc)
     else:
         sig = 0.5 * Lc
     while True:
@@ -349,15 +351,15 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
         dense = i_out < t_out.shape[0] and t_out[i_out] <= t_new
         near = False
         if k > 0:
-            sig_new = crawler_sigma(Ynew[:M], k)
-            v0, a0 = _along(Y, K[0], k, M)
+            sig_new = crawler_sigma(Ynew[:M], k, sys)
+            v0, a0 = _along(Y, K[0], k, M, sys)
             reach = 2.0 * (abs(v0) * hh + 0.5 * abs(a0) * hh * hh) + abs(sig_new - sig)
             near = min(sig, sig_new) - reach <= 0.0 or max(sig, sig_new) + reach >= Lc
         if dense or near:
             _dense_coeffs(K, t, Y, Ynew, hh, A, C, D, Fd, tmp, k, sys)
             n_rhs += 3
             if near:
-                status, x_ev = _find_event(Fd, Y, k, M - 1, Lc, sig, rows)
+                status, x_ev = _find_event(Fd, Y, k, M - 1, Lc, sig, rows, sys)
                 if status == FAIL_ZENO:
                     return Segment(FAIL_ZENO, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
             t_ev = t + x_ev * hh
@@ -389,4 +391,4 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
         else:
             K[0] = K[N_STAGES]
         if k > 0:
-            sig = _on_string(crawler_sigma(Y[:M], k), Lc)
+            sig = _on_string(crawler_sigma(Y[:M], k, sys), Lc)

@@ -32,6 +32,7 @@ CROSS_PAPER = 2  #: the paper's Eqs. 14-15 as printed, then a projection
 
 # tether models
 TETHER_RIGID = 0  #: massless rigid strings (bilateral constraints)
+TETHER_ELASTIC = 1  #: tension-only spring-damper strings
 
 # accumulator slots (row offset from 2M, column): energies in J
 ACC_ROWS = 2  #: accumulator rows a model with any of them appends
@@ -56,6 +57,10 @@ class System(NamedTuple):
         reference orbit radius (m).
     gravity, crossing, tether : int
         Codes of the gravity model, the joint-crossing map and the tether model (above).
+    k_axial : float
+        Axial stiffness of one string, EA / Lc, N/m (elastic tether; 0 for the rigid one).
+    c_damp : ndarray (N-1,)
+        Damping coefficient of each string, N s/m (elastic tether; zeros for the rigid one).
     n_acc : int
         Accumulator rows appended to the state (0, or ``ACC_ROWS``).
     ws : ndarray (5, N-1)
@@ -73,6 +78,8 @@ class System(NamedTuple):
     gravity: int
     crossing: int
     tether: int
+    k_axial: float
+    c_damp: np.ndarray
     n_acc: int
     ws: np.ndarray
     lam: np.ndarray

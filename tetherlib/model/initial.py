@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..core.dynamics import rhs
+from ..core.dynamics import rhs, tensions
 from ..core.system import System
 from .params import TetherParams
 from .system import build_system
@@ -26,8 +26,11 @@ def straight_state(params: TetherParams, S0: float | None) -> np.ndarray:
     """Tether straight along the local vertical, mother on top, at rest in the Hill frame.
 
     The centre of mass of the whole system (crawler included) is on the reference circular
-    orbit, so every body moves with the orbital rate n as one rigid body.
+    orbit, so every body moves with the orbital rate n as one rigid body. An elastic tether
+    starts stretched by the tension it needs to hang there (:func:`stretched_state`).
     """
+    if params.tether == "elastic":
+        return stretched_state(params, S0)
     N = params.n_particles
     s = np.arange(N) * params.string_length
     m = np.asarray(params.tether_masses)
@@ -42,6 +45,48 @@ def straight_state(params: TetherParams, S0: float | None) -> np.ndarray:
     if S0 is not None:
         Y[N, 0] = x_top - S0
     return Y
+
+
+def rigid_counterpart(params: TetherParams) -> TetherParams:
+    """The same system with rigid strings (the elastic tether's limit EA -> infinity)."""
+    if params.tether == "rigid":
+        return params
+    return params.with_(tether="rigid", axial_stiffness=None, damping_ratio=None)
+
+
+def stretched_state(params: TetherParams, S0: float | None) -> np.ndarray:
+    """The elastic tether's initial state: straight, at rest, each string stretched by T_j / EA.
+
+    T_j are the tensions the rigid tether has in the same straight state at t = 0 (its
+    multipliers: the gravity-gradient tensions, the crawler's pull included), so that the strings
+    start in equilibrium with what they carry and no axial wave is launched; the crawler sits at
+    the material coordinate S0 on the chord of its string; the centre of mass (crawler included)
+    is at the origin, at rest.
+    """
+    rigid = rigid_counterpart(params)
+    Y = straight_state(rigid, S0)
+    N, Lc = params.n_particles, params.string_length
+    k = 0 if S0 is None else starting_string(rigid, S0, Y)[0]
+    sys = build_system(rigid, with_crawler=S0 is not None)
+    T = np.zeros(N - 1)
+    tensions(0.0, Y, k, sys, np.zeros((N + 1, 2)), T)
+    lengths = Lc * (1.0 + np.maximum(T, 0.0) / params.EA)
+    X = np.concatenate([[0.0], -np.cumsum(lengths)])
+    m = np.asarray(params.tether_masses, dtype=float)
+    mass = float(m.sum())
+    moment = float(np.dot(m, X))
+    xc = 0.0
+    if S0 is not None:
+        j = min(int(S0 // Lc), N - 2)  # string j + 1 holds S0 (the bottom string holds S0 = L)
+        xc = X[j] - lengths[j] * (S0 - j * Lc) / Lc
+        mass += params.m_crawler
+        moment += params.m_crawler * xc
+    shift = moment / mass
+    out = np.zeros((2 * (N + 1), 2))
+    out[:N, 0] = X - shift
+    if S0 is not None:
+        out[N, 0] = xc - shift
+    return out
 
 
 def along_string_accel(sys: System, Y: np.ndarray, k: int) -> float:

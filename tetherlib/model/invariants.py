@@ -52,6 +52,18 @@ def linear_momentum(Y: np.ndarray, m: np.ndarray, n: float) -> np.ndarray:
     return np.stack([np.sum(m * (vX - n * Yp), axis=-1), np.sum(m * (vY + n * X), axis=-1)], axis=-1)
 
 
+def string_lengths(Y: np.ndarray, n_particles: int) -> np.ndarray:
+    """Length of every string (..., N-1) from the positions of the states Y, m."""
+    p = Y[..., :n_particles, :]
+    return np.hypot(*np.moveaxis(p[..., 1:, :] - p[..., :-1, :], -1, 0))
+
+
+def strain_energy(Y: np.ndarray, n_particles: int, Lc: float, EA: float) -> np.ndarray:
+    """Elastic energy of tension-only strings, sum EA (l - Lc)^2 / (2 Lc) over stretched ones, J."""
+    stretch = np.maximum(string_lengths(Y, n_particles) - Lc, 0.0)
+    return 0.5 * EA / Lc * np.sum(stretch * stretch, axis=-1)
+
+
 def jacobi_linear(Y: np.ndarray, m: np.ndarray, n: float) -> np.ndarray:
     """Jacobi integral of the Hill (Clohessy-Wiltshire) frame, sum m (|v|^2/2 - 3 n^2 X^2 / 2), J."""
     X, _, vX, vY = _split(Y, m)

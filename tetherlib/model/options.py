@@ -10,6 +10,7 @@ from typing import Literal, get_args
 Lumping = Literal["paper", "conserve"]
 Gravity = Literal["exact", "linear"]
 Crossing = Literal["elastic", "plastic", "paper"]
+Tether = Literal["rigid", "elastic"]
 
 #: option field -> {choice: meaning}; the first choice is the default
 OPTIONS: dict[str, dict[str, str]] = {
@@ -26,8 +27,12 @@ OPTIONS: dict[str, dict[str, str]] = {
         "plastic": "the same impulse keeping momentum only (energy is lost; the crawler may stick)",
         "paper": "the paper's Eqs. 14-15 as printed, then a projection onto the new constraints",
     },
+    "tether": {
+        "rigid": "massless rigid strings of constant length (the paper's assumption 4; they may push)",
+        "elastic": "tension-only spring-damper strings: EA * strain + damping while stretched, 0 while slack",
+    },
 }
-_TYPES = {"lumping": Lumping, "gravity": Gravity, "crossing": Crossing}
+_TYPES = {"lumping": Lumping, "gravity": Gravity, "crossing": Crossing, "tether": Tether}
 assert all(tuple(OPTIONS[k]) == get_args(t) for k, t in _TYPES.items())
 
 
@@ -40,6 +45,13 @@ def default(field: str) -> str:
     """The default value of an option field."""
     return next(iter(OPTIONS[field]))
 
+
+# -- the elastic tether's defaults (``docs/model.md``, elastic tether) -----------------------
+#: N, axial stiffness of a ~1 mm Dyneema/Kevlar-class tether: E ~ 100 GPa on ~5e-7 m^2 of fibre
+#: (the MAST line density 0.4 g/m at 970 kg/m^3 is 4.1e-7 m^2, a 1 mm braid ~60 % filled 4.7e-7 m^2)
+AXIAL_STIFFNESS = 5.0e4
+#: damping ratio of each string's axial mode (the loss factor of such fibres is a few percent)
+DAMPING_RATIO = 0.02
 
 # -- run settings: the defaults of ``simulate`` (and of everything that runs it) ---------------
 T_END = 20000.0  #: s, when a run stops if the crawler has not reached an end body

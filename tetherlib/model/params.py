@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from .options import OPTIONS, choices, default
+from .options import AXIAL_STIFFNESS, DAMPING_RATIO, OPTIONS, choices, default
 
 MU_EARTH = 3.986004418e14  #: Earth's gravitational parameter, m^3/s^2
 R_EARTH = 6378137.0  #: Earth's equatorial radius, m
@@ -67,7 +67,7 @@ def _check_option(name: str, value, allowed) -> str:
 
 @dataclass(frozen=True)
 class TetherParams:
-    """A flexible tether of N particles joined by massless rigid strings, with a crawler.
+    """A flexible tether of N particles joined by massless strings (rigid or elastic), with a crawler.
 
     All quantities are SI. Construct with keywords; every field is validated and a bad value
     raises ``ValueError`` naming the field, the value and what is allowed (``RANGES``: e.g.
@@ -99,6 +99,17 @@ class TetherParams:
         linearised gravity-gradient (Hill / Clohessy-Wiltshire) field about the reference orbit.
     crossing : {"elastic", "plastic", "paper"}
         Joint-crossing map (``docs/model.md``). ``elastic`` conserves energy and momentum.
+        ``paper`` (the printed Eqs. 14-15) exists for the rigid tether only.
+    tether : {"rigid", "elastic"}
+        ``rigid``: strings of constant length (bilateral: they may push). ``elastic``: each string
+        is a tension-only spring-damper, pulling with EA * strain + damping while stretched and
+        transmitting nothing while slack.
+    axial_stiffness : float or None
+        EA of the elastic tether, N (1 ... 1e12; None: ``options.AXIAL_STIFFNESS`` = 5e4 N).
+        Must be None for the rigid tether.
+    damping_ratio : float or None
+        Damping ratio zeta of each string's axial mode (0 ... 10; None:
+        ``options.DAMPING_RATIO`` = 0.02). Must be None for the rigid tether.
     mu : float
         Gravitational parameter of the central body, m^3/s^2 (> 0).
     r_earth : float
@@ -115,6 +126,9 @@ class TetherParams:
     lumping: str = default("lumping")
     gravity: str = default("gravity")
     crossing: str = default("crossing")
+    tether: str = default("tether")
+    axial_stiffness: float | None = None
+    damping_ratio: float | None = None
     mu: float = MU_EARTH
     r_earth: float = R_EARTH
     _masses: np.ndarray = field(init=False, repr=False, compare=False)
@@ -133,6 +147,7 @@ class TetherParams:
         object.__setattr__(self, "n_particles", int(n))
         for name in OPTIONS:
             _check_option(name, getattr(self, name), choices(name))
+        self._check_tether()
         m = np.full(self.n_particles, rho * self.string_length)
         m[0], m[-1] = self.m_mother, self.m_sub
         if self.lumping == "conserve":
@@ -147,7 +162,42 @@ class TetherParams:
         m.setflags(write=False)
         object.__setattr__(self, "_masses", m)
 
+    def _check_tether(self) -> None:
+        elastic_fields = {"axial_stiffness": (1.0, 1.0e12, "N"), "damping_ratio": (0.0, 10.0, "")}
+        if self.tether == "rigid":
+            for name in elastic_fields:
+                if getattr(self, name) is not None:
+                    raise ValueError(f"{name}={getattr(self, name)!r} is an option of the elastic tether; "
+                                     "with tether='rigid' leave it unset (None), or set tether='elastic'")
+            return
+        if self.crossing == "paper":
+            raise ValueError("crossing='paper' (the printed Eqs. 14-15) is written for rigid strings; "
+                             "with tether='elastic' choose crossing='elastic' or 'plastic'")
+        for name, (lo, hi, unit) in elastic_fields.items():
+            value = getattr(self, name)
+            if value is None:
+                continue
+            v = _check_finite(name, value)
+            if not lo <= v <= hi or (name == "axial_stiffness" and v <= 0.0):
+                raise ValueError(f"{name}={value!r} is outside the allowed range {lo:g} <= {name} <= {hi:g}"
+                                 + (f" {unit}" if unit else ""))
+            object.__setattr__(self, name, v)
+
     # -- derived quantities ------------------------------------------------------------
+    @property
+    def EA(self) -> float | None:
+        """Axial stiffness of the elastic tether, N (None for the rigid tether)."""
+        if self.tether == "rigid":
+            return None
+        return AXIAL_STIFFNESS if self.axial_stiffness is None else self.axial_stiffness
+
+    @property
+    def zeta(self) -> float | None:
+        """Damping ratio of each string's axial mode (None for the rigid tether)."""
+        if self.tether == "rigid":
+            return None
+        return DAMPING_RATIO if self.damping_ratio is None else self.damping_ratio
+
     @property
     def string_length(self) -> float:
         """String length Lc = L/(N-1), m."""

@@ -1,7 +1,6 @@
 """The result of a simulation: arrays on the output grid, the crossing log, how the run ended."""
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,6 +53,9 @@ class SimulationResult:
         Jacobi integral of the Hill frame (the invariant for ``gravity="linear"``), J.
     residual : ndarray (n,)
         Constraint residual of the stored states, m.
+    strain_energy : ndarray (n,)
+        Elastic energy stored in the stretched strings, J (zeros for the rigid tether); it is
+        part of ``energy`` and ``jacobi``.
     dissipated, drive_work, friction_loss : ndarray (n,)
         Since t = 0, J: energy dissipated inside the tether, work done by the crawler's drive
         on the system, energy lost to friction between crawler and tether (zeros for a model
@@ -84,6 +86,7 @@ class SimulationResult:
     angular_momentum: np.ndarray
     jacobi: np.ndarray
     residual: np.ndarray
+    strain_energy: np.ndarray
     dissipated: np.ndarray
     drive_work: np.ndarray
     friction_loss: np.ndarray
@@ -227,21 +230,36 @@ class SimulationResult:
             return float(self.t[0])
         return self.time_to_reach(target)
 
+    @property
+    def string_lengths(self) -> np.ndarray:
+        """Length of every string at every sample (n, N-1), m."""
+        return inv.string_lengths(self.Y, self.params.n_particles)
+
+    @property
+    def slack_flags(self) -> np.ndarray:
+        """(n, N-1) bool: the string is slack. Elastic tether: not stretched (l <= Lc, no tension);
+        rigid tether: its tension is negative (it pushes, where a real tether would go slack)."""
+        if self.params.tether == "elastic":
+            return self.string_lengths <= self.params.string_length
+        return self.tension < 0.0
+
     def slack(self) -> dict:
-        """Where the rigid strings had to push: first time and string of a negative tension.
+        """Where strings went slack (:attr:`slack_flags`): for the rigid tether where a string had
+        to push (negative tension), for the elastic one where a string was not stretched.
 
-        Tensions are evaluated at the output samples only, so a brief compression between two
-        samples is missed: refine ``dt_out`` to resolve the onset.
+        Evaluated at the output samples only, so a brief slack spell between two samples is
+        missed: refine ``dt_out`` to resolve the onset.
 
-        Returns a dict with ``first_time`` (s or None), ``first_string`` (1..N-1 or None),
-        ``fraction`` (share of output samples with some string in compression) and ``min_tension`` (N).
+        Returns a dict with ``first_time`` (s or None), ``first_string`` (1..N-1 or None: the most
+        compressed one for the rigid tether, the first slack one for the elastic), ``fraction``
+        (share of output samples with some string slack) and ``min_tension`` (N).
         """
-        neg = self.tension < 0.0
+        neg = self.slack_flags
         rows = np.nonzero(neg.any(axis=1))[0]
         if rows.size == 0:
             return {"first_time": None, "first_string": None, "fraction": 0.0, "min_tension": self.min_tension}
         i = rows[0]
-        j = int(np.argmin(self.tension[i]))
+        j = int(np.argmin(self.tension[i])) if self.params.tether == "rigid" else int(np.argmax(neg[i]))
         return {"first_time": float(self.t[i]), "first_string": j + 1,
                 "fraction": float(rows.size / self.t.size), "min_tension": self.min_tension}
 
@@ -274,25 +292,35 @@ class SimulationResult:
 
     # -- persistence ---------------------------------------------------------------------
     _ARRAYS = ("t", "Y", "k", "sigma", "s", "tension", "energy", "angular_momentum", "jacobi",
-               "residual", "dissipated", "drive_work", "friction_loss", "is_event", "crossings")
+               "residual", "strain_energy", "dissipated", "drive_work", "friction_loss", "is_event", "crossings")
 
     def save(self, path) -> Path:
-        """Write every array and the metadata to a ``.npz`` file (lossless); returns the path."""
-        path = Path(path)
-        meta = {"params": self.params.as_dict(), "S0": self.S0, "end": self.end,
-                "t_final": self.t_final, "max_residual": self.max_residual, "stats": self.stats}
-        np.savez(path, meta=np.array(json.dumps(meta)), **{a: getattr(self, a) for a in self._ARRAYS})
-        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+        """Write every array and the metadata to a ``.npz`` file (lossless); returns the path.
+
+        ``.npz`` is appended if missing and missing folders are created; a path that cannot be
+        written (a folder, below a file, empty) raises ``ValueError`` (``tetherlib.model.paths``).
+        """
+        from .result_file import write
+
+        return write(self, path)
 
     @classmethod
-    def load(cls, path) -> "SimulationResult":
-        """Read a result written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            arrays = {a: z[a] for a in cls._ARRAYS}
-        return cls(params=TetherParams(**meta["params"]), S0=meta["S0"], end=meta["end"],
-                   t_final=meta["t_final"], max_residual=meta["max_residual"], stats=meta["stats"],
-                   **arrays)
+    def load(cls, path, max_bytes: float | None = None) -> "SimulationResult":
+        """Read a result written by :meth:`save`, checked before its arrays are loaded.
+
+        Files of older versions, without the arrays added since (``dissipated``, ``drive_work``,
+        ``friction_loss``, ...), read those as zeros. ``max_bytes``: refuse files whose arrays
+        would take more memory, bytes (default ``result_file.MAX_LOAD_BYTES``, 2 GiB).
+
+        Raises
+        ------
+        ValueError
+            Not a result file (a foreign ``.npz``, a ``.npy``), bad metadata, shapes that
+            disagree with the metadata, or arrays larger than ``max_bytes``; the message says which.
+        """
+        from .result_file import MAX_LOAD_BYTES, read
+
+        return read(cls, path, MAX_LOAD_BYTES if max_bytes is None else max_bytes)
 
 
 class SimulationError(RuntimeError):

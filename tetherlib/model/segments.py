@@ -174,9 +174,13 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
     diagnose(ts, Ys, ks, sys, tension, sigma, res)
     s_arc = np.where(ks > 0, (ks - 1) * sys.Lc + sigma, np.nan)
     m, n, mu, R0 = sys.m, sys.n, sys.mu, sys.R0
+    strain = np.zeros(ts.size)
+    if params.tether == "elastic":
+        strain = inv.strain_energy(Ys, N, params.string_length, params.EA)
     return SimulationResult(
         params=params, S0=S0, t=ts, Y=Ys, k=ks, sigma=sigma, s=s_arc, tension=tension,
-        energy=inv.energy(Ys, m, n, mu, R0), angular_momentum=inv.angular_momentum(Ys, m, n, R0),
-        jacobi=inv.jacobi_linear(Ys, m, n), residual=res, **work,
+        energy=inv.energy(Ys, m, n, mu, R0) + strain,
+        angular_momentum=inv.angular_momentum(Ys, m, n, R0),
+        jacobi=inv.jacobi_linear(Ys, m, n) + strain, strain_energy=strain, residual=res, **work,
         is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE),
         end=log.end, t_final=log.t_final, max_residual=float(max_residual), stats=stats)

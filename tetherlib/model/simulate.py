@@ -9,8 +9,7 @@ import time
 import numpy as np
 
 from ..core import integrator as ci
-from ..core.dynamics import residual
-from ..core.geometry import crawler_sigma
+from ..core.dynamics import crawler_sigma, residual
 from . import options as opt
 from .initial import check_s0, starting_string, straight_state
 from .params import MAST, TetherParams, _check_positive
@@ -157,7 +156,7 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
         Y, k = _check_initial(params, S0, initial)
         joined = None
         if k > 0:
-            S0 = float((k - 1) * params.string_length + crawler_sigma(Y[: N + 1], k))
+            S0 = float((k - 1) * params.string_length + crawler_sigma(Y[: N + 1], k, build_system(params)))
     else:
         Y = straight_state(params, S0)
         k, joined = (0, None) if S0 is None else starting_string(params, S0, Y)
@@ -183,7 +182,7 @@ def _check_initial(params: TetherParams, S0, initial) -> tuple[np.ndarray, int]:
     if res > 1e-8:
         raise ValueError(f"initial Y0 violates the constraints by {res:.3e} m; at most 1e-8 m is allowed")
     if k0 > 0:
-        sig = crawler_sigma(Y0[: N + 1], int(k0))
+        sig = crawler_sigma(Y0[: N + 1], int(k0), build_system(params))
         if not -1e-9 <= sig <= params.string_length + 1e-9:
             raise ValueError(f"initial crawler sigma={sig!r} m is off string {k0} (0..{params.string_length} m)")
     return Y0, int(k0)

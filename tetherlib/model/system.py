@@ -14,6 +14,7 @@ from .params import TetherParams
 CODES = {
     "gravity": {"exact": cs.GRAV_EXACT, "linear": cs.GRAV_LINEAR},
     "crossing": {"elastic": cs.CROSS_ELASTIC, "plastic": cs.CROSS_PLASTIC, "paper": cs.CROSS_PAPER},
+    "tether": {"rigid": cs.TETHER_RIGID, "elastic": cs.TETHER_ELASTIC},
 }
 
 
@@ -39,8 +40,17 @@ def build_system(params: TetherParams, with_crawler: bool = True) -> cs.System:
     minv[:-1] = 1.0 / m[:-1]
     minv[-1] = 1.0 / params.m_crawler
     ws, lam = cs.workspace(params.n_particles)
+    k_axial, c_damp = 0.0, np.zeros(max(params.n_particles - 1, 1))
+    n_acc = 0
+    if params.tether == "elastic":
+        k_axial = params.EA / params.string_length
+        mt = m[:-1]
+        mu_j = mt[:-1] * mt[1:] / (mt[:-1] + mt[1:])  # reduced mass of each string's two particles
+        c_damp = 2.0 * params.zeta * np.sqrt(k_axial * mu_j)
+        n_acc = cs.ACC_ROWS
     return cs.System(
         m=m, minv=minv, Lc=float(params.string_length), n=float(params.mean_motion),
         mu=float(params.mu), R0=float(params.orbit_radius),
         gravity=CODES["gravity"][params.gravity], crossing=CODES["crossing"][params.crossing],
-        tether=cs.TETHER_RIGID, n_acc=0, ws=ws, lam=lam)
+        tether=CODES["tether"][params.tether], k_axial=float(k_axial), c_damp=c_damp,
+        n_acc=n_acc, ws=ws, lam=lam)
