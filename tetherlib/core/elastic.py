@@ -29,28 +29,35 @@ from .system import ACC_DISSIPATED
 
 
 @njit(cache=True)
-def string_tension(sys, j, pos, vel):
-    """String j: (tension, its elastic part (N), length (m), d_j components (m), dl_j/dt (m/s))."""
-    dx = pos[j, 0] - pos[j - 1, 0]
-    dy = pos[j, 1] - pos[j - 1, 1]
+def string_tension(dx, dy, dvx, dvy, k_axial, Lc, c):
+    """A string d = (dx, dy) (m) stretching at d' = (dvx, dvy) (m/s), of stiffness k_axial (N/m),
+    unstretched length Lc (m) and damping c (N s/m): (tension, its elastic part (N), length (m),
+    dl/dt (m/s)).
+
+    Scalars only: it runs once per string per right-hand side, and array arguments would cost
+    reference counting on every call (measured: 4x the whole right-hand side).
+    """
     ln = math.sqrt(dx * dx + dy * dy)
-    if ln <= sys.Lc:
-        return 0.0, 0.0, ln, dx, dy, 0.0
-    rate = (dx * (vel[j, 0] - vel[j - 1, 0]) + dy * (vel[j, 1] - vel[j - 1, 1])) / ln
-    elastic = sys.k_axial * (ln - sys.Lc)
-    T = elastic + sys.c_damp[j - 1] * rate
+    if ln <= Lc:
+        return 0.0, 0.0, ln, 0.0
+    rate = (dx * dvx + dy * dvy) / ln
+    elastic = k_axial * (ln - Lc)
+    T = elastic + c * rate
     if T < 0.0:
         T = 0.0
-    return T, elastic, ln, dx, dy, rate
+    return T, elastic, ln, rate
 
 
 @njit(cache=True)
 def string_forces(pos, vel, sys, acc):
     """Add every string's pull to the accelerations; return the power dissipated, W."""
-    minv = sys.minv
+    minv, c_damp, k_axial, Lc = sys.minv, sys.c_damp, sys.k_axial, sys.Lc
     power = 0.0
-    for j in range(1, sys.minv.shape[0] - 1):
-        T, elastic, ln, dx, dy, rate = string_tension(sys, j, pos, vel)
+    for j in range(1, minv.shape[0] - 1):
+        dx = pos[j, 0] - pos[j - 1, 0]
+        dy = pos[j, 1] - pos[j - 1, 1]
+        T, elastic, ln, rate = string_tension(dx, dy, vel[j, 0] - vel[j - 1, 0],
+                                              vel[j, 1] - vel[j - 1, 1], k_axial, Lc, c_damp[j - 1])
         if elastic == 0.0:  # slack: no force, no damping
             continue
         fx = T * dx / ln
@@ -123,7 +130,9 @@ def tensions(Y, sys, out):
     """String tensions (N-1,) of the state into ``out``, N (zero where slack)."""
     M = sys.minv.shape[0]
     for j in range(1, M - 1):
-        out[j - 1] = string_tension(sys, j, Y[:M], Y[M:2 * M])[0]
+        d = Y[j] - Y[j - 1]
+        v = Y[M + j] - Y[M + j - 1]
+        out[j - 1] = string_tension(d[0], d[1], v[0], v[1], sys.k_axial, sys.Lc, sys.c_damp[j - 1])[0]
 
 
 @njit(cache=True)
