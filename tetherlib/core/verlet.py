@@ -1,0 +1,299 @@
+"""Störmer-Verlet with RATTLE for the elastic tether: a fixed step against the stiff strings.
+
+The elastic tether's axial modes are stiff (omega_max = 2 sqrt(k / m_min), about 2.2e3 rad/s
+for EA = 5e4 N and 4 g particles, against an orbital rate of 1.1e-3 rad/s). An explicit
+method is then limited by stability on those modes, not by the accuracy of the motion one
+wants; velocity Verlet needs one force evaluation per step and is symplectic, so the energy of
+the fast modes is neither pumped nor damped by the method. Coriolis and centrifugal forces are
+velocity dependent in the Hill frame, so the step is taken in the non-rotating frame that
+translates with the reference point on the circular orbit (axes rotated by n t): there the
+only forces are the gravity difference from the reference point (time dependent, position only)
+and the strings. The crawler's constraint (on the chord of its string) is kept by RATTLE:
+SHAKE on the positions with the gradient at the step's start, then the velocity projection.
+String damping is evaluated with the half-step velocity (explicit, first order in zeta h omega).
+
+The step is STEP_FRACTION / omega_max (or ``max_step`` if smaller); crossings are located on the
+cubic Hermite interpolant of the step (positions and velocities at both ends) and the step is
+redone to end there; output samples are interpolated the same way. The dissipated power is
+integrated by the trapezoidal rule into the ACC_DISSIPATED accumulator row.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .dynamics import string_coordinate
+from .elastic import residual, string_forces
+from .geometry import crawler_gradients
+from .gravity import gravity_difference
+from .integrator import (EVENT_BACKWARD, EVENT_FORWARD, FAIL_MAX_STEPS, FAIL_NOT_FINITE,
+                         FAIL_ZENO, REACHED_T_STOP, Segment)
+from .system import ACC_DISSIPATED
+
+#: the step as a fraction of 1 / omega_max: h omega_max = 0.5 keeps the fast modes' phase error
+#: at 1 % per period and the shadow-energy oscillation at ~3 % of their (small) energy
+STEP_FRACTION = 0.5
+
+
+@njit(cache=True)
+def omega_max(sys):
+    """Bound on the highest axial frequency of the chain, rad/s (Gershgorin: 2 sqrt(k / m_min))."""
+    m_min = np.inf
+    for i in range(sys.m.shape[0] - 1):
+        if sys.m[i] < m_min:
+            m_min = sys.m[i]
+    return 2.0 * math.sqrt(sys.k_axial / m_min)
+
+
+@njit(cache=True)
+def _to_inertial(Y, M, th, n, Q, V):
+    # Hill (rotating) -> non-rotating axes: q = R(th) x, qdot = R(th) (v + n z x x)
+    c, s = math.cos(th), math.sin(th)
+    for i in range(M):
+        x, y = Y[i, 0], Y[i, 1]
+        vx, vy = Y[M + i, 0] - n * y, Y[M + i, 1] + n * x
+        Q[i, 0], Q[i, 1] = c * x - s * y, s * x + c * y
+        V[i, 0], V[i, 1] = c * vx - s * vy, s * vx + c * vy
+
+
+@njit(cache=True)
+def _to_hill(Q, V, M, th, n, Y):
+    c, s = math.cos(th), math.sin(th)
+    for i in range(M):
+        x, y = c * Q[i, 0] + s * Q[i, 1], -s * Q[i, 0] + c * Q[i, 1]
+        vx, vy = c * V[i, 0] + s * V[i, 1], -s * V[i, 0] + c * V[i, 1]
+        Y[i, 0], Y[i, 1] = x, y
+        Y[M + i, 0], Y[M + i, 1] = vx + n * y, vy - n * x
+
+
+@njit(cache=True)
+def forces(t, Q, V, k, sys, A, tmp):
+    """Unconstrained accelerations in the non-rotating frame into A; returns dissipated power, W.
+
+    ``tmp`` is (M, 2) scratch. The crawler's constraint force is RATTLE's, not included here.
+    """
+    M = sys.minv.shape[0]
+    th = sys.n * t
+    c, s = math.cos(th), math.sin(th)
+    for i in range(M):
+        tmp[i, 0] = c * Q[i, 0] + s * Q[i, 1]
+        tmp[i, 1] = -s * Q[i, 0] + c * Q[i, 1]
+    gravity_difference(tmp, sys, A)
+    for i in range(M):
+        ax, ay = A[i, 0], A[i, 1]
+        A[i, 0], A[i, 1] = c * ax - s * ay, s * ax + c * ay
+    if k == 0:
+        A[M - 1, 0] = 0.0
+        A[M - 1, 1] = 0.0
+    return string_forces(Q, V, sys, A)
+
+
+@njit(cache=True)
+def _shake(Q, Qold, V, h, k, sys):
+    # positions onto psi = 0 along M^-1 grad psi(Qold); the velocity follows the correction
+    N = Q.shape[0] - 1
+    minv = sys.minv
+    g = crawler_gradients(Qold, k, N)
+    rows = (N, k, k - 1)
+    for _ in range(8):
+        dx = Q[k, 0] - Q[k - 1, 0]
+        dy = Q[k, 1] - Q[k - 1, 1]
+        wx = Q[N, 0] - Q[k - 1, 0]
+        wy = Q[N, 1] - Q[k - 1, 1]
+        psi = dx * wy - dy * wx
+        if abs(psi) <= 1e-13 * (dx * dx + dy * dy):
+            break
+        gn = crawler_gradients(Q, k, N)
+        den = 0.0
+        for r in range(3):
+            den += minv[rows[r]] * (gn[2 * r] * g[2 * r] + gn[2 * r + 1] * g[2 * r + 1])
+        lam = -psi / den
+        for r in range(3):
+            i = rows[r]
+            Q[i, 0] += minv[i] * lam * g[2 * r]
+            Q[i, 1] += minv[i] * lam * g[2 * r + 1]
+            V[i, 0] += minv[i] * lam * g[2 * r] / h
+            V[i, 1] += minv[i] * lam * g[2 * r + 1] / h
+
+
+@njit(cache=True)
+def _rattle(Q, V, k, sys):
+    # velocities onto psi' = 0 (mass-weighted)
+    N = Q.shape[0] - 1
+    minv = sys.minv
+    g = crawler_gradients(Q, k, N)
+    rows = (N, k, k - 1)
+    jv = 0.0
+    den = 0.0
+    for r in range(3):
+        i = rows[r]
+        jv += g[2 * r] * V[i, 0] + g[2 * r + 1] * V[i, 1]
+        den += minv[i] * (g[2 * r] ** 2 + g[2 * r + 1] ** 2)
+    lam = -jv / den
+    for r in range(3):
+        i = rows[r]
+        V[i, 0] += minv[i] * lam * g[2 * r]
+        V[i, 1] += minv[i] * lam * g[2 * r + 1]
+
+
+@njit(cache=True)
+def _step(t, h, Q0, V0, A0, k, sys, Q, V, A, Vh, tmp):
+    """One RATTLE step of length h from (Q0, V0, A0) into (Q, V, A); ``Vh`` gets the half-step
+    velocity (after SHAKE). Returns the end's dissipated power (W), NaN if the state is not finite."""
+    M = Q0.shape[0]
+    check = 0.0
+    for i in range(M):
+        for c in range(2):
+            V[i, c] = V0[i, c] + 0.5 * h * A0[i, c]
+            Q[i, c] = Q0[i, c] + h * V[i, c]
+            check += Q[i, c]
+    if k > 0:
+        _shake(Q, Q0, V, h, k, sys)
+    Vh[:, :] = V
+    p = forces(t + h, Q, V, k, sys, A, tmp)
+    for i in range(M):
+        for c in range(2):
+            V[i, c] += 0.5 * h * A[i, c]
+            check += V[i, c]
+    if k > 0:
+        _rattle(Q, V, k, sys)
+    return p if math.isfinite(check) else np.nan
+
+
+@njit(cache=True)
+def _hermite(x, h, q0, v0, q1, v1):
+    # cubic Hermite at fraction x of a step of length h from values q and derivatives v
+    x2 = x * x
+    x3 = x2 * x
+    return ((2 * x3 - 3 * x2 + 1) * q0 + (x3 - 2 * x2 + x) * h * v0 + (-2 * x3 + 3 * x2) * q1
+            + (x3 - x2) * h * v1)
+
+
+@njit(cache=True)
+def _sigma_at(x, h, Q0, V0, Q1, V1, k, sys):
+    N = Q0.shape[0] - 1
+    p0x = _hermite(x, h, Q0[k - 1, 0], V0[k - 1, 0], Q1[k - 1, 0], V1[k - 1, 0])
+    p0y = _hermite(x, h, Q0[k - 1, 1], V0[k - 1, 1], Q1[k - 1, 1], V1[k - 1, 1])
+    p1x = _hermite(x, h, Q0[k, 0], V0[k, 0], Q1[k, 0], V1[k, 0])
+    p1y = _hermite(x, h, Q0[k, 1], V0[k, 1], Q1[k, 1], V1[k, 1])
+    cx = _hermite(x, h, Q0[N, 0], V0[N, 0], Q1[N, 0], V1[N, 0])
+    cy = _hermite(x, h, Q0[N, 1], V0[N, 1], Q1[N, 1], V1[N, 1])
+    return string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys)
+
+
+@njit(cache=True)
+def _event_fraction(h, Q0, V0, Q1, V1, k, sys, target, s0, s1):
+    # bisection on the interpolant for sigma = target between x = 0 (s0) and x = 1 (s1)
+    a, b = 0.0, 1.0
+    gb = s1 - target
+    for _ in range(60):
+        x = 0.5 * (a + b)
+        g = _sigma_at(x, h, Q0, V0, Q1, V1, k, sys) - target
+        if (g > 0.0) == (gb > 0.0) or g == 0.0:
+            b, gb = x, g
+        else:
+            a = x
+        if b - a < 1e-14:
+            break
+    return b
+
+
+@njit(cache=True)
+def integrate_segment(t0, Y0, t_stop, h_nom, k, sys, max_steps, t_out, out_Y, i_out):
+    """Integrate the elastic tether from (t0, Y0) (Hill frame) with the crawler on string k
+    until t_stop or a joint, with steps of h_nom (s); same contract as
+    ``tetherlib.core.integrator.integrate_segment`` (returns a ``Segment``)."""
+    M = sys.minv.shape[0]
+    n = sys.n
+    Lc = sys.Lc
+    rows = Y0.shape[0]
+    drow, dcol = ACC_DISSIPATED
+    Q0 = np.zeros((M, 2))
+    V0 = np.zeros((M, 2))
+    A0 = np.zeros((M, 2))
+    Q = np.zeros((M, 2))
+    V = np.zeros((M, 2))
+    A = np.zeros((M, 2))
+    tmp = np.zeros((M, 2))
+    Qt = np.zeros((M, 2))
+    Vt = np.zeros((M, 2))
+    Vh = np.zeros((M, 2))
+    tiny = 1e-9 * Lc
+    max_res = 0.0
+    Y = Y0.copy()
+    _to_inertial(Y0, M, n * t0, n, Q0, V0)
+    diss0 = Y0[2 * M + drow, dcol] if rows > 2 * M else 0.0
+    p0 = forces(t0, Q0, V0, k, sys, A0, tmp)
+    t = t0
+    n_steps = 0
+    n_rhs = 1
+    sig0 = 0.0
+    if k > 0:
+        sig0 = string_coordinate(Q0[k - 1, 0], Q0[k - 1, 1], Q0[k, 0], Q0[k, 1],
+                                 Q0[M - 1, 0], Q0[M - 1, 1], sys)
+    while True:
+        if t >= t_stop:
+            return Segment(REACHED_T_STOP, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
+        if n_steps >= max_steps:
+            return Segment(FAIL_MAX_STEPS, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
+        h = min(h_nom, t_stop - t)
+        p1 = _step(t, h, Q0, V0, A0, k, sys, Q, V, A, Vh, tmp)
+        n_rhs += 1
+        if not math.isfinite(p1):
+            _to_hill(Q0, V0, M, n * t, n, Y)
+            return Segment(FAIL_NOT_FINITE, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
+        status = REACHED_T_STOP
+        if k > 0:
+            sig1 = string_coordinate(Q[k - 1, 0], Q[k - 1, 1], Q[k, 0], Q[k, 1],
+                                     Q[M - 1, 0], Q[M - 1, 1], sys)
+            if 0.0 < sig0 < Lc:
+                if sig1 >= Lc or sig1 <= 0.0:
+                    target = Lc if sig1 >= Lc else 0.0
+                    status = EVENT_FORWARD if sig1 >= Lc else EVENT_BACKWARD
+                    x = _event_fraction(h, Q0, V0, Q, V, k, sys, target, sig0, sig1)
+                    h = x * h  # redo the step to end at the joint
+                    p1 = _step(t, h, Q0, V0, A0, k, sys, Q, V, A, Vh, tmp)
+                    n_rhs += 1
+            elif (sig0 <= 0.0 and sig1 < sig0 - tiny) or (sig0 >= Lc and sig1 > sig0 + tiny):
+                # it began the step on a joint and leaves the string again at once
+                _to_hill(Q0, V0, M, n * t, n, Y)
+                return Segment(FAIL_ZENO, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
+            max_res = max(max_res, residual(Q, k))
+        t_new = t + h
+        diss1 = diss0 + 0.5 * h * (p0 + p1)
+        while i_out < t_out.shape[0] and t_out[i_out] <= t_new and (
+                status == REACHED_T_STOP or t_out[i_out] < t_new):
+            x = (t_out[i_out] - t) / h if h > 0.0 else 1.0
+            for i in range(M):
+                for c in range(2):
+                    # velocities from the effective accelerations of the two half kicks (the
+                    # constraint's included): the derivative of the position interpolant would
+                    # be O(h^2) and, times the orbital speed n R0, spoil the energy
+                    a0 = 2.0 * (Vh[i, c] - V0[i, c]) / h
+                    a1 = 2.0 * (V[i, c] - Vh[i, c]) / h
+                    Qt[i, c] = _hermite(x, h, Q0[i, c], V0[i, c], Q[i, c], V[i, c])
+                    Vt[i, c] = _hermite(x, h, V0[i, c], a0, V[i, c], a1)
+            _to_hill(Qt, Vt, M, n * t_out[i_out], n, out_Y[i_out])
+            if rows > 2 * M:
+                out_Y[i_out, 2 * M:] = Y[2 * M:]
+                out_Y[i_out, 2 * M + drow, dcol] = diss0 + x * (diss1 - diss0)
+            i_out += 1
+        # the step is accepted: (Q, V, A) becomes the new start
+        Q0[:, :] = Q
+        V0[:, :] = V
+        A0[:, :] = A
+        p0 = p1
+        diss0 = diss1
+        t = t_new
+        n_steps += 1
+        if status != REACHED_T_STOP or t >= t_stop or n_steps >= max_steps:
+            _to_hill(Q0, V0, M, n * t, n, Y)
+            if rows > 2 * M:
+                Y[2 * M + drow, dcol] = diss0
+        if status != REACHED_T_STOP:
+            return Segment(status, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
+        if k > 0:
+            sig0 = string_coordinate(Q0[k - 1, 0], Q0[k - 1, 1], Q0[k, 0], Q0[k, 1],
+                                     Q0[M - 1, 0], Q0[M - 1, 1], sys)
