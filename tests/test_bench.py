@@ -52,8 +52,14 @@ def test_targets_and_readable_report(quick):
     names = [t["target"] for t in quick["targets"]]
     assert any("import" in n for n in names) and any("memory" in n for n in names)
     assert all(t["met"] in (True, False, None) for t in quick["targets"])
+    for t in quick["targets"]:  # measured at 60 s, not to the end: never MET
+        if "to the end" in t["target"]:
+            assert t["met"] is None and "not measured in --quick" in t["note"]
     text = bench.report(quick)
     assert "targets:" in text and "cores:" in text and "dense/prod" in text
+    lines = [ln for ln in text.splitlines() if "to the end <" in ln]
+    assert len(lines) == 2 and all(ln.split()[0] == "n/a" and "not measured in --quick" in ln for ln in lines)
+    assert "not measured in --quick" in bench.markdown(quick)
 
 
 def test_bad_repetitions():
@@ -67,3 +73,59 @@ def test_import_is_cheap():
             "print(sorted(m for m in set(sys.modules) - before if m.startswith(('scipy', 'tetherlib'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "['tetherlib.apps', 'tetherlib.apps.bench']"
+
+
+def _measured(cfg: dict, quick: bool, end: str = "mother") -> dict:
+    """A made-up measurement in the layout of ``bench.measure`` (every value within its target)."""
+    stat = {"median": 0.01, "min": 0.01, "max": 0.01, "n": 1}
+    run = {"wall_s": stat, "end": end, "t_final": cfg["t_end"], "accurate": True, "crossings": 3,
+           "rhs_evaluations": 100, "s_per_rhs": 1e-6, "energy_drift": 1e-9, "max_residual_m": 1e-12}
+    rhs = [{"N": n, "production_s": {**stat, "median": 1e-6 * n}, "production_pycall_s": stat, "dense_s": stat,
+            "dense_lu_only_s": stat, "ratio_dense_over_production": 500.0, "agreement_acc": 1e-12} for n in cfg["ns"]]
+    m = {"machine": {"cpu_count": 2, "usable_cores": 2, "load_avg_start": (0.1,) * 3, "load_avg_end": (0.1,) * 3},
+         "config": dict(cfg, quick=quick, reps=1), "rhs": rhs,
+         "runs": {"N101_S650_end": run, "N101_S600_end": run, f"N{cfg['n_big']}_S650_t{cfg['t_big']:g}": run},
+         "integrator_overhead": {}, "ratio_dense_over_production_run": 100.0, "dense_vs_production_crossing_dt_s": 0.0,
+         "startup": {k: stat for k in ("warm_startup_s", "import_s", "fresh_import_s", "warm_first_simulate_s",
+                                       "fresh_compile_s")},
+         "memory": {"N": cfg["n_big"], "t_end": cfg["t_big"], "peak_rss_mb": 100.0, "rss_before_mb": 90.0,
+                    "traced_peak_mb": 5.0}}
+    m["targets"] = bench.targets(m)
+    return m
+
+
+def test_quick_never_claims_a_target_it_did_not_measure():
+    ts = {t["target"]: t for t in bench.targets(_measured(bench.QUICK, quick=True))}
+    for name in ("N=101 S0=650 to the end < 1 s", "N=101 S0=600 to the end < 3 s",
+                 "N=1001 S0=650 to t=1000 s < 30 s", "N=1001 peak memory < 1 GB",
+                 "RHS N=101 dense/production >= 100x", "RHS N=1001 / N=101 <= 12x"):
+        assert ts[name]["met"] is None and ts[name]["note"].startswith("not measured in --quick"), name
+    assert "ran at t_end=60" in ts["N=101 S0=650 to the end < 1 s"]["note"]
+    assert ts["import tetherlib < 1 s"]["met"] is True  # the same measurement at any size
+    m = _measured(bench.QUICK, quick=True)
+    for text, word in ((bench.report(m), "n/a"), (bench.markdown(m), "n/a")):
+        lines = [ln for ln in text.splitlines() if "to the end <" in ln]
+        assert len(lines) == 2 and all(word in ln and "not measured in --quick" in ln for ln in lines), lines
+        assert all("MET" not in ln and "yes" not in ln for ln in lines)
+
+
+def test_full_size_targets_are_judged_and_a_run_that_did_not_arrive_is_not():
+    ts = {t["target"]: t for t in bench.targets(_measured(bench.FULL, quick=False))}
+    assert all(t["met"] is True for t in ts.values()), [t for t in ts.values() if t["met"] is not True]
+    ts = {t["target"]: t for t in bench.targets(_measured(bench.FULL, quick=False, end="t_end"))}
+    t = ts["N=101 S0=600 to the end < 3 s"]
+    assert t["met"] is None and "not at an end body" in t["note"]
+
+
+def test_from_json_judges_the_targets_again(tmp_path, capsys):
+    from tetherlib.apps.cli import main
+
+    m = _measured(bench.QUICK, quick=True)
+    for t in m["targets"]:
+        t["met"], t["note"] = True, None  # as an older version wrote it
+    (tmp_path / "old.json").write_text(json.dumps(m))
+    assert main(["bench", "--from-json", str(tmp_path / "old.json")]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "to the end <" in ln]
+    assert len(lines) == 2 and all(ln.split()[0] == "n/a" for ln in lines)
+    (tmp_path / "other.json").write_text("{}")
+    assert main(["bench", "--from-json", str(tmp_path / "other.json")]) == 2

@@ -57,7 +57,7 @@ def test_no_arrival_gives_nulls(capsys):
     (["simulate", "--particles", "6", "--s0", "-3"], "S0=-3.0"),
     (["simulate", "--particles", "6", "--s0", "600", "--crossing", "sticky"], "--crossing"),
     (["simulate", "--particles", "6"], "--s0"),
-    (["simulate", "--particles", "6", "--s0", "600", "--t-end", "0"], "t_end=0.0"),
+    (["simulate", "--particles", "6", "--s0", "600", "--t-end", "0"], "--t-end=0.0"),
     (["simulate", "--particles", "6", "--s0", "600", "--m-sub", "-1"], "m_sub=-1.0"),
     (["simulate", "--particles", "6", "--s0", "600", "--sample-every", "0"], "--sample-every"),
     (["simulate", "--particles", "six", "--s0", "600"], "--particles"),

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from tetherlib.analysis.sweeps import case_id, grid, normalise_case, read_records, sweep
+from tetherlib.analysis.sweeps import SweepFileWarning, case_id, grid, normalise_case, read_records, sweep
 
 CASES = grid(n_particles=[6], S0=[590.0, 610.0], t_end=20000.0)
 
@@ -49,8 +49,10 @@ def test_resume_skips_finished(tmp_path):
     first = read_records(out)[0]
     with open(out, "a") as fh:
         fh.write('{"case_id": "torn')  # a write cut by an interruption
-    table = sweep(CASES, out=out, progress=False)
-    recs = read_records(out)
+    with pytest.warns(SweepFileWarning, match=r"r\.jsonl:2: line skipped: not JSON"):
+        table = sweep(CASES, out=out, progress=False)
+    with pytest.warns(SweepFileWarning, match=r"r\.jsonl:2: line skipped"):
+        recs = read_records(out)
     assert len(recs) == 2  # one old, one new; the torn line is ignored
     assert recs[0]["wall_time"] == first["wall_time"]  # not recomputed
     _check_physics(table)

@@ -3,11 +3,15 @@
 A *case* is a dict of ``TetherParams`` fields plus ``S0`` and ``t_end`` (and optionally
 ``dt_out``, ``rtol``, ``atol``). Each finished case is appended as one JSON line to the output
 ``.jsonl`` file, keyed by a stable case id (a hash of the case), so that a sweep interrupted
-midway keeps what it finished and a rerun with the same output file only runs the rest.
+midway keeps what it finished and a rerun with the same output file only runs the rest. The
+file is read tolerating any line and written under a lock (``tetherlib.analysis.sweep_files``):
+a second sweep on the same file refuses with ``SweepFileBusy``. Records hold no NaN: a number
+that does not apply (no arrival) is null, and a non-finite result is null and named in ``error``.
 
-The executor is anything with ``submit(fn, *args)`` returning futures: a
-``concurrent.futures.ProcessPoolExecutor`` by default, or a ``dask.distributed.Client`` (the
-same code then runs on a Dask cluster). Heavy imports (dask, tqdm) happen inside functions.
+The executor is anything with ``submit(fn, *args)`` returning futures: a local process pool by
+default (``tetherlib.analysis.sweep_pool``: its workers end with the sweep, and a killed worker
+costs one case, retried once alone, not the sweep), or a ``dask.distributed.Client`` (the same
+code then runs on a Dask cluster). Heavy imports (dask, tqdm) happen inside functions.
 """
 from __future__ import annotations
 
@@ -15,7 +19,6 @@ import hashlib
 import itertools
 import json
 import math
-import os
 import sys
 import time
 from dataclasses import fields
@@ -24,13 +27,19 @@ from pathlib import Path
 import numpy as np
 
 from ..model import options as opt
+from ..model.outputs import check_output_file, finite_json, plain_message
 from ..model.params import TetherParams
+from . import sweep_files
+from .sweep_files import SweepFileBusy, SweepFileWarning  # noqa: F401 -- part of this module's API
 
 PARAM_FIELDS = tuple(f.name for f in fields(TetherParams) if f.init)
 #: run fields of a case and their defaults (a sweep keeps a coarser output grid than simulate)
 RUN_FIELDS = {"S0": None, "t_end": opt.T_END, "dt_out": 50.0, "rtol": opt.RTOL, "atol": opt.ATOL}
-#: version of the record layout (the keys a record holds); bump it when they change
-RECORD_LAYOUT = 2
+#: version of the record layout (the keys a record holds and how values are written); bump it
+#: when they change. 3: null, never NaN, for missing numbers; non-finite results named in error
+RECORD_LAYOUT = 3
+#: default limit on the number of cases of one grid (``max_cases``)
+MAX_CASES = 100_000
 #: (name, numpy dtype) of every column of the result table, case fields first
 OUTPUT_COLUMNS = [
     ("end", "U12"), ("arrival_time", "f8"), ("t_final", "f8"), ("n_crossings", "i8"),
@@ -40,13 +49,20 @@ OUTPUT_COLUMNS = [
 _DEFAULTS = TetherParams().as_dict()
 
 
-def grid(**axes) -> list[dict]:
+def grid(max_cases: int = MAX_CASES, **axes) -> list[dict]:
     """All combinations of the given axes (each a value or a list of values) as case dicts.
+
+    ``max_cases``: refuse (ValueError, before building any case) a grid of more cases.
 
     >>> grid(n_particles=[6, 11], S0=600.0)  # two cases
     """
     names = list(axes)
     values = [v if isinstance(v, (list, tuple, np.ndarray)) else [v] for v in axes.values()]
+    count = math.prod(len(v) for v in values)
+    if count > max_cases:
+        sizes = " x ".join(f"{n} {len(v)}" for n, v in zip(names, values) if len(v) > 1)
+        raise ValueError(f"the grid has {count:g} cases ({sizes}), above max_cases={max_cases}; "
+                         "use fewer values or raise max_cases")
     return [dict(zip(names, (x.item() if isinstance(x, np.generic) else x for x in combo)))
             for combo in itertools.product(*values)]
 
@@ -99,7 +115,11 @@ def case_id(case: dict) -> str:
 
 
 def run_case(case: dict) -> dict:
-    """Run one normalised case (in a worker) and return its flat record; never raises."""
+    """Run one normalised case (in a worker) and return its flat record; never raises.
+
+    Numbers that do not apply (no arrival, never within 100 m, no result) are None; a
+    non-finite result is None too, and named in ``error``.
+    """
     from ..model.result import SimulationError
     from ..model.simulate import simulate
 
@@ -113,55 +133,69 @@ def run_case(case: dict) -> dict:
         res = simulate(params, case["S0"], t_end=case["t_end"], dt_out=case["dt_out"],
                        rtol=case["rtol"], atol=case["atol"])
     except SimulationError as exc:
-        res, err = exc.result, str(exc)
+        res, err = exc.result, plain_message(exc)
     except Exception as exc:  # a record, not a crash: the sweep goes on
-        err = f"{type(exc).__name__}: {exc}"
+        err = f"{type(exc).__name__}: {plain_message(exc)}"
     rec["wall_time"] = time.perf_counter() - t0
     rec["error"] = err[:200]
     rec["neutral_point"] = params.neutral_point
     if res is None:
-        rec.update(end="failed", arrival_time=math.nan, t_final=math.nan, n_crossings=-1,
-                   t_within_100m=math.nan,
-                   energy_drift=math.nan, angular_momentum_drift=math.nan,
-                   max_residual=math.nan, min_tension=math.nan)
+        rec.update(end="failed", arrival_time=None, t_final=None, n_crossings=-1, t_within_100m=None,
+                   energy_drift=None, angular_momentum_drift=None, max_residual=None, min_tension=None)
         return rec
     rec.update(end="failed" if err else res.end,
-               arrival_time=math.nan if res.arrival_time is None else float(res.arrival_time),
+               arrival_time=None if res.arrival_time is None else float(res.arrival_time),
                t_final=float(res.t_final), n_crossings=int(res.n_crossings),
                energy_drift=float(res.energy_drift),
                angular_momentum_drift=float(res.angular_momentum_drift),
                max_residual=float(res.max_residual), min_tension=float(res.min_tension))
     # first time within 100 m of the end body the crawler heads for: well-conditioned where the
     # arrival itself is not (the late phase near an end body is chaotic)
-    rec["t_within_100m"] = math.nan
+    rec["t_within_100m"] = None
     if case["S0"] is not None:
         t100 = res.time_within(100.0)
-        rec["t_within_100m"] = math.nan if t100 is None else float(t100)
+        rec["t_within_100m"] = None if t100 is None else float(t100)
+    return _finite_record(rec)
+
+
+def _finite_record(rec: dict) -> dict:
+    """The record with non-finite numbers as None, each named in its error field."""
+    clean, bad = finite_json(rec)
+    if bad:
+        note = f"not finite: {', '.join(bad)}"
+        clean["error"] = (f"{clean['error']}; {note}" if clean["error"] else note)[:200]
+        clean["end"] = "failed"
+    return clean
+
+
+def failed_record(case: dict, reason: str) -> dict:
+    """The record of a case that produced no result, with ``reason`` as its error."""
+    rec = dict(case, case_id=case_id(case), code=code_fingerprint(), wall_time=None, error=reason[:200],
+               neutral_point=TetherParams(**{k: case[k] for k in PARAM_FIELDS}).neutral_point)
+    rec.update(end="failed", arrival_time=None, t_final=None, n_crossings=-1, t_within_100m=None,
+               energy_drift=None, angular_momentum_drift=None, max_residual=None, min_tension=None)
     return rec
 
 
-def read_records(path) -> list[dict]:
-    """Records of a sweep's ``.jsonl`` file; a torn last line (interrupted write) is skipped."""
-    path = Path(path)
-    if not path.exists():
-        return []
-    out = []
-    with open(path) as fh:
-        for line in fh:
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError:
-                continue
-    return out
-
-
-def to_table(records: list[dict]) -> np.ndarray:
-    """Records as a structured numpy array (one row per case; NaN for missing numbers)."""
+def table_columns() -> list[tuple[str, str]]:
+    """(name, numpy dtype) of every column of the result table, case fields first."""
     cols = [("case_id", "U16")]
     for k in PARAM_FIELDS:
         cols.append((k, "U12" if isinstance(_DEFAULTS[k], str) else
                      ("i8" if k == "n_particles" else "f8")))
-    cols += [(k, "f8") for k in RUN_FIELDS] + OUTPUT_COLUMNS
+    return cols + [(k, "f8") for k in RUN_FIELDS] + OUTPUT_COLUMNS
+
+
+def read_records(path) -> list[dict]:
+    """Records of a sweep's ``.jsonl`` file. Lines that are not records (torn by an interrupted
+    write, not JSON objects, without ``case_id`` and ``code``, fields of the wrong type) are
+    skipped, each with a ``SweepFileWarning`` naming the file and the line number."""
+    return sweep_files.read_records(path, table_columns())
+
+
+def to_table(records: list[dict]) -> np.ndarray:
+    """Records as a structured numpy array (one row per case; NaN for missing numbers)."""
+    cols = table_columns()
     table = np.zeros(len(records), dtype=cols)
     for i, rec in enumerate(records):
         for name, dt in cols:
@@ -170,14 +204,6 @@ def to_table(records: list[dict]) -> np.ndarray:
                 v = math.nan if dt == "f8" else (-1 if dt == "i8" else "")
             table[name][i] = v
     return table
-
-
-def _as_completed(executor, futures):
-    if type(executor).__module__.split(".")[0] == "distributed":
-        from distributed import as_completed
-        return as_completed(futures)
-    from concurrent.futures import as_completed
-    return as_completed(futures)
 
 
 def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int = 2,
@@ -190,7 +216,8 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
         Each a dict of TetherParams fields plus ``S0`` (m), ``t_end`` (s) and optionally
         ``dt_out`` (s), ``rtol``, ``atol``; missing fields take Table 1 defaults. See ``grid``.
     out : str or Path or None
-        JSON-lines file the records are appended to as cases finish (None: keep nothing).
+        JSON-lines file the records are appended to as cases finish (None: keep nothing);
+        checked (and its folder created) before any case runs, and locked while the sweep runs.
     executor : Executor or dask.distributed.Client or None
         Anything whose ``submit`` returns futures. None: a local process pool of
         ``max_workers`` processes, shut down at the end. ``"serial"``: run in this process.
@@ -200,7 +227,8 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
         Show a tqdm progress bar over cases.
     resume : bool
         Skip cases whose id is already in ``out`` (a rerun after an interruption), if the
-        stored record was made by the same simulator source (``code_fingerprint``).
+        stored record was made by the same simulator source and record layout
+        (``code_fingerprint``).
     retry_failed : bool
         With ``resume``, run again cases whose stored record has an error.
 
@@ -208,6 +236,13 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
     -------
     numpy structured array
         One row per requested case, in the order of ``cases`` (columns: ``to_table``).
+
+    Raises
+    ------
+    ValueError
+        A bad case or argument, or an ``out`` that cannot be written; before any case runs.
+    SweepFileBusy
+        Another sweep is writing ``out``.
     """
     if isinstance(cases, dict):
         cases = [cases]
@@ -220,23 +255,23 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
                          "'serial' or None")
     norm = [normalise_case(c) for c in cases]
     ids = [case_id(c) for c in norm]
-    done: dict[str, dict] = {}
-    if out is not None:
-        out = Path(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        if resume and out.exists() and out.stat().st_size:
-            with open(out, "rb+") as fh:  # end a line torn by an interruption
-                fh.seek(-1, os.SEEK_END)
-                if fh.read(1) != b"\n":
-                    fh.write(b"\n")
+    if out is None:
+        return _run(norm, ids, None, executor, max_workers, progress, {})
+    out = check_output_file(out, "out")
+    with sweep_files.WriteLock(out):
+        done: dict[str, dict] = {}
         if resume:
+            sweep_files.end_torn_line(out)
             code = code_fingerprint()
             for rec in read_records(out):
-                if (retry_failed and rec.get("error")) or rec.get("code") != code:
-                    continue
-                done[rec["case_id"]] = rec
+                if rec["code"] == code and not (retry_failed and rec.get("error")):
+                    done[rec["case_id"]] = rec
         elif out.exists():
             out.unlink()
+        return _run(norm, ids, out, executor, max_workers, progress, done)
+
+
+def _run(norm, ids, out, executor, max_workers, progress, done) -> np.ndarray:
     todo = {}
     for cid, c in zip(ids, norm):
         if cid not in done:
@@ -250,33 +285,21 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
     def keep(rec):
         done[rec["case_id"]] = rec
         if out is not None:
-            with open(out, "a") as fh:
-                fh.write(json.dumps(rec) + "\n")
-                fh.flush()
-                os.fsync(fh.fileno())
+            sweep_files.append_record(out, rec)
         if bar is not None:
             bar.update(1)
 
-    own = None
     try:
         if todo and executor == "serial":
             for c in todo.values():
                 keep(run_case(c))
+        elif todo and executor is None:
+            from .sweep_pool import run_pool
+            run_pool(run_case, todo, keep, max_workers, failed_record)
         elif todo:
-            if executor is None:
-                from concurrent.futures import ProcessPoolExecutor
-                own = executor = ProcessPoolExecutor(max_workers=max_workers)
-            futures = [executor.submit(run_case, c) for c in todo.values()]
-            try:
-                for fut in _as_completed(executor, futures):
-                    keep(fut.result())
-            except BaseException:
-                for fut in futures:
-                    fut.cancel()
-                raise
+            from .sweep_pool import run_on
+            run_on(executor, run_case, todo, keep, failed_record)
     finally:
-        if own is not None:
-            own.shutdown(wait=True, cancel_futures=True)
         if bar is not None:
             bar.close()
     return to_table([done[cid] for cid in ids])

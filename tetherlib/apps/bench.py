@@ -78,30 +78,50 @@ def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None
 
 
 def targets(m: dict) -> list[dict]:
-    """The issue's targets with the measured values (met: True/False; None if not measured)."""
+    """The issue's targets with the measured values (met: True/False; None if not measured).
+
+    A target is measured only at its own size (the ``FULL`` configuration) and, for a run "to
+    the end", only if the run reached an end body; otherwise ``met`` is None and ``note`` says
+    why (``--quick`` runs everything smaller, so its targets say "not measured in --quick").
+    """
     rhs = {r["N"]: r for r in m["rhs"]}
     runs, st, cfg = m["runs"], m["startup"], m["config"]
     nb = cfg["n_big"]
     big = runs[f"N{nb}_S650_t{cfg['t_big']:g}"]
+    small = [k for k in ("t_end", "n_big", "t_big") if cfg.get(k) != FULL[k]]
+    quick = "not measured in --quick" if cfg.get("quick") else "not measured at this size"
 
-    def t(name, value, bound, ratio=False):
-        met = None if value is None else (value >= bound if ratio else value <= bound)
-        return {"target": name, "value": value, "bound": bound, "met": met}
+    def t(name, value, bound, ratio=False, needs=(), run=None):
+        met, note = (None if value is None else (value >= bound if ratio else value <= bound)), None
+        short = [k for k in needs if k in small]
+        if short:
+            met, note = None, f"{quick}: ran at {', '.join(f'{k}={cfg[k]:g}' for k in short)}"
+        elif run is not None and run["end"] not in ("mother", "subsatellite"):
+            met, note = None, f"not measured: the run ended at {run['end']} t={run['t_final']:g} s, not at an end body"
+        elif value is None:
+            note = quick if cfg.get("quick") else "not measured"
+        return {"target": name, "value": value, "bound": bound, "met": met, "note": note}
 
     r101 = rhs.get(101, {})
     per = [rhs[n]["production_s"]["median"] for n in (101, 1001) if n in rhs]
+    end650, end600 = runs["N101_S650_end"], runs["N101_S600_end"]
     return [
         t("RHS N=101 dense/production >= 100x", r101.get("ratio_dense_over_production"), 100.0, ratio=True),
         t("RHS N=1001 / N=101 <= 12x", per[1] / per[0] if len(per) == 2 else None, 12.0),
-        t("N=101 S0=650 to the end < 1 s", runs["N101_S650_end"]["wall_s"]["median"], 1.0),
-        t("N=101 S0=600 to the end < 3 s", runs["N101_S600_end"]["wall_s"]["median"], 3.0),
-        t(f"N={nb} S0=650 to t={cfg['t_big']:g} s < 30 s", big["wall_s"]["median"], 30.0),
-        t(f"N={nb} peak memory < 1 GB", m["memory"]["peak_rss_mb"], 1024.0),
+        t("N=101 S0=650 to the end < 1 s", end650["wall_s"]["median"], 1.0, needs=("t_end",), run=end650),
+        t("N=101 S0=600 to the end < 3 s", end600["wall_s"]["median"], 3.0, needs=("t_end",), run=end600),
+        t(f"N={FULL['n_big']} S0=650 to t={FULL['t_big']:g} s < 30 s", big["wall_s"]["median"], 30.0,
+          needs=("n_big", "t_big")),
+        t(f"N={FULL['n_big']} peak memory < 1 GB", m["memory"]["peak_rss_mb"], 1024.0, needs=("n_big", "t_big")),
         t("warm second process: first simulate start-up < 1 s", st["warm_startup_s"]["median"], 1.0),
         t("import tetherlib < 1 s", st["import_s"]["median"], 1.0),
         t("energy drift < 1e-6 and residual < 1e-6 m in every run",
           all(r["accurate"] for r in runs.values()), True, ratio=True),
     ]
+
+
+def _flag(t: dict, yes: str = "MET", no: str = "NOT MET") -> str:
+    return {True: yes, False: no, None: "n/a"}[t["met"]]
 
 
 def _fmt(s: dict | None, scale: float = 1.0, unit: str = "") -> str:
@@ -140,9 +160,9 @@ def report(m: dict) -> str:
               f"{mem['rss_before_mb']:.0f} MB before the run), {mem['traced_peak_mb']:.1f} MB traced by tracemalloc during it",
               "", "targets:"]
     for t in m["targets"]:
-        flag = {True: "MET", False: "NOT MET", None: "n/a"}[t["met"]]
         v = t["value"]
-        lines.append(f"  {flag:<8} {t['target']}: " + (f"{v:.4g}" if isinstance(v, float) else str(v)))
+        shown = t.get("note") or (f"{v:.4g}" if isinstance(v, float) else str(v))
+        lines.append(f"  {_flag(t):<8} {t['target']}: {shown}")
     return "\n".join(lines)
 
 
@@ -158,6 +178,12 @@ def run(args) -> int:
                 m = json.load(f)
         except (OSError, ValueError) as err:
             print(f"tetherlib bench: error: --from-json={args.from_json}: {err}", file=sys.stderr)
+            return 2
+        try:  # judged again: a file from an older version may claim targets it did not measure
+            m["targets"] = targets(m)
+        except (KeyError, TypeError):
+            print(f"tetherlib bench: error: --from-json={args.from_json} is not the output of bench --json",
+                  file=sys.stderr)
             return 2
     else:
         m = measure(quick=args.quick, reps=args.reps, dense_reps=args.dense_reps,
@@ -193,6 +219,6 @@ def markdown(m: dict) -> str:
             "| target | measured | met |", "|---|---:|---|"]
     for t in m["targets"]:
         v = t["value"]
-        out.append(f"| {t['target']} | {f'{v:.3g}' if isinstance(v, float) else v} | "
-                   f"{ {True: 'yes', False: 'NO', None: 'n/a'}[t['met']] } |")
+        shown = t.get("note") or (f"{v:.3g}" if isinstance(v, float) else v)
+        out.append(f"| {t['target']} | {shown} | {_flag(t, 'yes', 'NO')} |")
     return "\n".join(out)

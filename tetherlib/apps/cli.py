@@ -1,12 +1,16 @@
 """Command line: ``python -m tetherlib simulate|bench|reproduce|sweep ...``.
 
-Bad arguments exit with status 2 and one line naming the problem (no traceback).
+Bad arguments exit with status 2 and one line naming the problem (no traceback), before
+anything runs: ``simulate`` checks the parameters, the memory the output and the JSON samples
+would take (``--max-output-gib``) and ``--out`` (missing folders are created). Status 1: the run
+failed (its partial result is still reported and saved), a number came out non-finite (null in
+the JSON, named in its ``error``), or ``--out`` could not be written. Ctrl-C: status 130, one
+line, the partial result written to ``--out`` when given.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import math
 import sys
 import time
@@ -63,14 +67,22 @@ def add_param_arguments(p: argparse.ArgumentParser, as_lists: bool = False) -> N
 
 def _simulate_arguments(p: argparse.ArgumentParser) -> None:
     from ..model import options as opt
+    from ..model.simulate import MAX_OUTPUT_BYTES
 
     p.add_argument("--s0", type=float, required=True, help="crawler's initial arc length from the mother, m")
     add_param_arguments(p)
     p.add_argument("--t-end", type=float, default=opt.T_END, help=f"s (default {opt.T_END:g})")
     p.add_argument("--dt-out", type=float, default=opt.DT_OUT, help=f"output grid spacing, s (default {opt.DT_OUT:g})")
     p.add_argument("--sample-every", type=float, default=500.0, help="spacing of the JSON samples, s")
-    p.add_argument("--out", default=None, help="write the full result to this .npz file")
+    p.add_argument("--out", default=None, help="write the full result to this .npz file (folders are created)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--max-output-gib", type=float, default=MAX_OUTPUT_BYTES / 2**30,
+                   help=f"refuse a run whose output would take more memory, GiB (default {MAX_OUTPUT_BYTES / 2**30:g})")
+
+
+#: memory one JSON sample takes while the output is made, bytes (its dict, the clean copy and
+#: the text; measured ~1.6 kB), for the size check before the run
+JSON_SAMPLE_BYTES = 2048
 
 
 def _finite(x):
@@ -79,80 +91,154 @@ def _finite(x):
 
 def samples(result, every: float) -> list[dict]:
     """Samples at t = 0, every ``every`` s and the final time (nearest output sample; exact when
-    ``every`` is a multiple of the output spacing, as the CLI arranges)."""
+    ``every`` is a multiple of the output spacing, as the CLI arranges). Of two output samples at
+    the same time (a crossing on the grid), the later one: the state after the event."""
     import numpy as np
 
-    times = list(np.arange(0.0, result.t_final, every)) + [result.t_final]
+    t = result.t
+    times = np.append(np.arange(0.0, result.t_final, every), result.t_final)
+    # the nearest output time (the earlier of two equally near), then its last sample
+    j = np.clip(np.searchsorted(t, times), 1, t.size - 1) if t.size > 1 else np.zeros(times.size, int)
+    lower, upper = t[j - 1] if t.size > 1 else t[j], t[j]
+    nearest = np.where(np.abs(lower - times) <= np.abs(upper - times), lower, upper)
+    rows = np.searchsorted(t, nearest, side="right") - 1
     orb = result.orbiting
     N = result.params.n_particles
-    out = []
-    for tt in times:
-        i = int(np.argmin(np.abs(result.t - tt)))
-        if i + 1 < result.t.size and result.t[i + 1] == result.t[i]:
-            i += 1
-        out.append({
-            "t": float(result.t[i]), "s": _finite(result.s[i]), "k": int(result.k[i]),
-            "mother": [float(v) for v in orb[i, 0]],
-            "subsatellite": [float(v) for v in orb[i, N - 1]],
-            "crawler": [float(v) for v in orb[i, N]],
-        })
-    return out
+    return [{"t": float(t[i]), "s": _finite(result.s[i]), "k": int(result.k[i]),
+             "mother": [float(v) for v in orb[i, 0]],
+             "subsatellite": [float(v) for v in orb[i, N - 1]],
+             "crawler": [float(v) for v in orb[i, N]]} for i in rows]
+
+
+#: run fields of the API as the flags that set them, for messages
+_RUN_FLAGS = {"S0": "--s0", "t_end": "--t-end", "dt_out": "--dt-out"}
+
+
+def flagged(message) -> str:
+    """An error for a shell user: one line, without the API's ``.result`` pointer, and prefixed
+    with the flag when it starts with a model field (``--particles: n_particles=1 must be ...``)."""
+    from ..model.outputs import plain_message
+
+    text = plain_message(message)
+    flags = {**_RUN_FLAGS, **{name: flag for name, (flag, _) in PARAM_FLAGS.items()}}
+    name = text.split("=", 1)[0]
+    return f"{flags[name]}: {text}" if name in flags else text
+
+
+def _error(message) -> int:
+    print(f"tetherlib simulate: error: {flagged(message)}", file=sys.stderr)
+    return 2
+
+
+def _check_run(args):
+    """Every check of a simulate command before it runs: (params, output spacing, size limit).
+
+    The output grid is refined so that every JSON sample falls on it; its size and that of
+    the JSON samples are estimated here, before anything is allocated.
+    """
+    from ..model.initial import check_s0
+    from ..model.outputs import check_output_file
+    from ..model.params import TetherParams, _check_positive
+    from ..model.simulate import output_bytes
+
+    for flag, value in (("--t-end", args.t_end), ("--dt-out", args.dt_out), ("--sample-every", args.sample_every),
+                        ("--max-output-gib", args.max_output_gib)):
+        if not (value > 0 and math.isfinite(value)):
+            raise ValueError(f"{flag}={value} must be a finite number > 0")
+    params = TetherParams(**{name: getattr(args, name) for name in PARAM_FLAGS})
+    check_s0(params, args.s0)
+    t_end = _check_positive("t_end", args.t_end)
+    every, dt = args.sample_every, args.dt_out
+    if every < t_end and every / dt < 1e15:  # else only t = 0 and the end are sampled: exact already
+        dt = every / max(1, math.ceil(every / dt - 1e-9))
+    limit = args.max_output_gib * 2**30
+    need = output_bytes(params.n_particles, t_end, dt) if t_end / dt < 1e15 else math.inf
+    n_json = t_end / every + 2.0 if args.json else 0.0
+    need += n_json * JSON_SAMPLE_BYTES
+    if need > limit:
+        refined = f" (refined from --dt-out={args.dt_out:g} s to fall on --sample-every={every:g} s)" if dt < args.dt_out else ""
+        js = f" and {n_json:.3g} JSON samples (--sample-every={every:g} s)" if args.json else ""
+        size = f"~{need / 2**30:.3g} GiB" if need < 2**80 else "an unbounded amount of memory"
+        raise ValueError(f"--t-end={t_end:g} s at an output spacing of {dt:g} s{refined} with --particles="
+                         f"{params.n_particles}{js} needs {size}, above --max-output-gib="
+                         f"{args.max_output_gib:g}; lower --t-end or --particles, raise --dt-out or "
+                         "--sample-every, or raise --max-output-gib")
+    out = None if args.out is None else check_output_file(args.out, "--out", ".npz")
+    return params, dt, limit, out
+
+
+def _report(res, args, params, wall, failed) -> tuple[str, dict, str | None]:
+    """(JSON text, the object, its error): no NaN or Infinity token; a non-finite number is
+    null and named in ``error``."""
+    from ..model.outputs import dumps_finite
+
+    d = {"arrival_time": res.arrival_time,
+         "arrival_end": res.end if res.arrival_time is not None else None,
+         "end": res.end, "t_final": res.t_final, "crossings": res.n_crossings,
+         "neutral_point": res.neutral_point,
+         "samples": samples(res, args.sample_every) if args.json else [],
+         "energy_drift": res.energy_drift, "angular_momentum_drift": res.angular_momentum_drift,
+         "max_constraint_residual": res.max_residual, "min_tension": res.min_tension,
+         # well-conditioned companions of the arrival time (see README: slack and buckling)
+         "first_negative_tension": res.slack()["first_time"],
+         "first_within_100m": (res.time_within(100.0) if res.S0 is not None else None),
+         "wall_time": wall, "error": failed, "params": params.as_dict(), "S0": args.s0}
+    text, bad = dumps_finite(d)
+    if bad:
+        note = f"not finite: {', '.join(bad)}"
+        d["error"] = f"{failed}; {note}" if failed else note
+        text, _ = dumps_finite(d)
+    return text, d, d["error"]
+
+
+def _save(res, out) -> str | None:
+    """Write the result to ``out`` (checked before the run); the error text if that failed."""
+    try:
+        res.save(out)
+    except (OSError, ValueError) as err:
+        return f"could not write --out={str(out)!r}: {err}"
+    return None
 
 
 def _run_simulate(args) -> int:
-    from ..model.params import TetherParams
-    from ..model.result import SimulationError
+    from ..model.outputs import plain_message
+    from ..model.result import SimulationError, SimulationInterrupted
     from ..model.simulate import simulate
 
-    if not (args.sample_every > 0 and math.isfinite(args.sample_every)):
-        print(f"tetherlib simulate: error: --sample-every={args.sample_every} must be > 0", file=sys.stderr)
-        return 2
-    if not (args.dt_out > 0 and math.isfinite(args.dt_out)):
-        print(f"tetherlib simulate: error: --dt-out={args.dt_out} must be > 0", file=sys.stderr)
-        return 2
-    # output grid refined so that every sample time falls exactly on it
-    args.dt_out = args.sample_every / max(1, math.ceil(args.sample_every / args.dt_out - 1e-9))
     try:
-        params = TetherParams(**{name: getattr(args, name) for name in PARAM_FLAGS})
-        t0 = time.perf_counter()
-        try:
-            res = simulate(params, args.s0, t_end=args.t_end, dt_out=args.dt_out)
-            failed = None
-        except SimulationError as err:
-            res, failed = err.result, str(err)
-        wall = time.perf_counter() - t0
+        params, dt_out, limit, out = _check_run(args)
     except ValueError as err:
-        print(f"tetherlib simulate: error: {err}", file=sys.stderr)
-        return 2
-    if args.out:
-        res.save(args.out)
+        return _error(err)
+    t0 = time.perf_counter()
+    try:
+        res = simulate(params, args.s0, t_end=args.t_end, dt_out=dt_out, max_output_bytes=limit)
+        failed = None
+    except SimulationError as err:
+        res, failed = err.result, plain_message(err)
+    except SimulationInterrupted as err:
+        res = err.result
+        kept = "nothing saved (give --out to keep the partial result)"
+        if out is not None and res is not None:
+            problem = _save(res, out)
+            kept = problem or f"the partial result ({res.t.size} samples) is in {out}"
+        at = f" at t = {res.t_final:.1f} s" if res is not None else ""
+        print(f"tetherlib simulate: interrupted{at}; {kept}", file=sys.stderr)
+        return 130
+    except ValueError as err:
+        return _error(err)
+    wall = time.perf_counter() - t0
+    problem = None if out is None else _save(res, out)
+    text, _, error = _report(res, args, params, wall, failed)
     if args.json:
-        print(json.dumps({
-            "arrival_time": _finite(res.arrival_time),
-            "arrival_end": res.end if res.arrival_time is not None else None,
-            "end": res.end,
-            "t_final": res.t_final,
-            "crossings": res.n_crossings,
-            "neutral_point": res.neutral_point,
-            "samples": samples(res, args.sample_every),
-            "energy_drift": res.energy_drift,
-            "angular_momentum_drift": res.angular_momentum_drift,
-            "max_constraint_residual": res.max_residual,
-            "min_tension": res.min_tension,
-            # well-conditioned companions of the arrival time (see README: slack and buckling)
-            "first_negative_tension": res.slack()["first_time"],
-            "first_within_100m": (res.time_within(100.0) if res.S0 is not None else None),
-            "wall_time": wall,
-            "error": failed,
-            "params": params.as_dict(),
-            "S0": args.s0,
-        }))
+        print(text)
     else:
         print(res.summary())
         print(f"wall time {wall:.2f} s")
-        if failed:
-            print(f"FAILED: {failed}")
-    return 1 if failed else 0
+        if error:
+            print(f"FAILED: {error}")
+    if problem:
+        print(f"tetherlib simulate: error: {problem}", file=sys.stderr)
+    return 1 if error or problem else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -179,5 +265,10 @@ def _missing(name: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    return int(args.run(args) or 0)
+    """Run the command line; returns the exit status (130 after Ctrl-C, with one line)."""
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.run(args) or 0)
+    except KeyboardInterrupt:
+        print("tetherlib: interrupted", file=sys.stderr)
+        return 130

@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 import ast
+import functools
 import json
+import math
 import shutil
 import sys
 import time
@@ -38,12 +40,46 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=float, default=900.0, help="per-cell timeout, s")
 
 
-def parse_value(text: str):
-    """A ``-p`` value: a Python literal (600.0, 101, 'paper', [1, 2]) or else the plain string."""
+#: longest ``-p`` value, characters: a longer one is refused, not parsed
+MAX_VALUE_CHARS = 10_000
+_NO_DEFAULT = object()  # a parameter whose default is not a literal: any value is passed on
+
+
+def parse_value(text: str, name: str = "VALUE"):
+    """A ``-p`` value: a Python literal (600.0, 101, 'paper', [1, 2]) or else the plain string.
+
+    ValueError for a value longer than ``MAX_VALUE_CHARS`` or too deeply nested to parse.
+    """
+    if len(text) > MAX_VALUE_CHARS:
+        raise ValueError(f"-p {name}: the value has {len(text)} characters; at most {MAX_VALUE_CHARS} are allowed")
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError):
         return text
+    except (MemoryError, RecursionError):
+        raise ValueError(f"-p {name} {text[:30]!r}...: the value is nested too deeply to parse") from None
+
+
+def _default(source: str):
+    """A parameter's default value from its source text (``_NO_DEFAULT`` if not a literal)."""
+    try:
+        return ast.literal_eval(source)
+    except (ValueError, SyntaxError, MemoryError, RecursionError, TypeError):
+        return _NO_DEFAULT
+
+
+def conform(name: str, value, source: str, notebook: str):
+    """``value`` for a parameter whose default is ``source``: an int becomes a float where the
+    default is a float; ValueError when the types differ otherwise (None: any value)."""
+    default = _default(source)
+    if default is _NO_DEFAULT or default is None:
+        return value
+    if type(default) is float and type(value) is int:
+        return float(value)
+    if type(value) is not type(default):
+        raise ValueError(f"-p {name} {value!r}: {notebook} has {name} = {source} ({type(default).__name__}); "
+                         f"a {type(value).__name__} is not allowed")
+    return value
 
 
 def select(folder: Path, only=()) -> list[Path]:
@@ -57,16 +93,52 @@ def select(folder: Path, only=()) -> list[Path]:
 
 
 def notebook_parameters(path: Path) -> dict:
-    """Names and default values of the notebook's ``parameters`` cell."""
+    """Names and default values (their source text) of the notebook's ``parameters`` cell."""
+    return dict(_inspect(str(path), path.stat().st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=256)
+def _inspect(path: str, mtime_ns: int) -> tuple:
     import papermill
 
-    return {name: spec["default"] for name, spec in papermill.inspect_notebook(str(path)).items()}
+    return tuple((name, spec["default"]) for name, spec in papermill.inspect_notebook(path).items())
+
+
+def plans(paths: list[Path], overrides: dict, fig_dir: Path) -> dict:
+    """The parameters of every notebook (:func:`plan`); ValueError, before anything runs, for a
+    name that no selected notebook has (the message lists the known ones) or a wrong type."""
+    known = set().union(*(notebook_parameters(p) for p in paths))
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ValueError(f"-p {unknown[0]}: no selected notebook has a parameter {unknown[0]!r}; "
+                         f"known: {', '.join(sorted(known))}")
+    return {path: plan(path, overrides, fig_dir) for path in paths}
+
+
+def failure(err: BaseException, path: Path) -> str:
+    """One line on a failed notebook: the exception's name and message and the cell that raised."""
+    ename = getattr(err, "ename", None)
+    if ename:  # papermill's PapermillExecutionError carries the cell's exception
+        source = getattr(err, "source", "") or ""
+        lines = [line for line in source.splitlines() if line.strip()]
+        index = getattr(err, "cell_index", "?")
+        try:  # the index in the notebook as stored, not counting the injected-parameters cell
+            import nbformat
+            cells = nbformat.read(path, as_version=4).cells
+            index = next(i for i, c in enumerate(cells) if c.source == source)
+        except (StopIteration, OSError, ValueError):
+            pass
+        evalue = " ".join(str(getattr(err, "evalue", "")).split())[:200]
+        return f"{ename}{': ' + evalue if evalue else ''} in cell {index} ({lines[0] if lines else ''!r})"
+    text = next((line.strip() for line in str(err).splitlines() if line.strip()), "")
+    return f"{type(err).__name__}: {text[:200]}" if text else type(err).__name__
 
 
 def plan(path: Path, overrides: dict, fig_dir: Path) -> dict:
-    """Parameters to pass to one notebook: the overrides it has, and ``fig_dir`` if it has one."""
+    """Parameters to pass to one notebook: the overrides it has (their types checked against its
+    defaults, see :func:`conform`), and ``fig_dir`` if it has one."""
     have = notebook_parameters(path)
-    params = {k: v for k, v in overrides.items() if k in have}
+    params = {k: conform(k, v, have[k], path.name) for k, v in overrides.items() if k in have}
     if "fig_dir" in have:
         params["fig_dir"] = str(fig_dir)
     return params
@@ -118,23 +190,36 @@ def write_report(executed: list[Path], report_dir: Path, timings: dict) -> Path:
     return index
 
 
+def _error(message) -> int:
+    print(f"tetherlib reproduce: error: {message}", file=sys.stderr)
+    return 2
+
+
 def run(args) -> int:
     from tqdm.auto import tqdm
 
+    if not (args.timeout > 0 and math.isfinite(args.timeout)):
+        return _error(f"--timeout={args.timeout} must be a finite number of seconds > 0")
+    if args.inplace and args.parameter:
+        return _error("-p is not applied with --inplace (the stored notebooks run with their own parameters)")
     try:
         paths = select(Path(args.notebooks), args.only)
     except ValueError as err:
-        print(f"tetherlib reproduce: error: {err}", file=sys.stderr)
-        return 2
+        return _error(err)
     if not paths:
-        print("tetherlib reproduce: error: no notebooks selected", file=sys.stderr)
-        return 2
+        return _error("no notebooks selected")
     out = Path(args.out).resolve()
+    if out.exists() and not out.is_dir():
+        return _error(f"--out={args.out!r} is a file; give a folder")
     fig_dir, nb_dir = out / "figures", out / "notebooks"
-    overrides = {name: parse_value(value) for name, value in args.parameter}
+    try:
+        overrides = {name: parse_value(value, name) for name, value in args.parameter}
+        planned = plans(paths, overrides, fig_dir)
+    except ValueError as err:
+        return _error(err)
     if args.dry_run:
         for path in paths:
-            print(f"{path.name}: {plan(path, overrides, fig_dir)}")
+            print(f"{path.name}: {planned[path]}")
         return 0
     if args.inplace:
         for path in tqdm(paths, desc="notebooks", unit="nb"):
@@ -151,7 +236,7 @@ def run(args) -> int:
     bar = tqdm(paths, desc="notebooks", unit="nb")
     for path in bar:
         bar.set_postfix_str(path.name)
-        params = plan(path, overrides, fig_dir)
+        params = planned[path]
         target = nb_dir / path.name
         t0 = time.perf_counter()
         try:
@@ -160,7 +245,7 @@ def run(args) -> int:
                                        execution_timeout=args.timeout)
         except Exception as err:  # noqa: BLE001 -- papermill raises its own types; keep going
             failed.append(path.name)
-            tqdm.write(f"{path.name}: FAILED: {type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}")
+            tqdm.write(f"{path.name}: FAILED: {failure(err, path)}")
         timings[path.name] = time.perf_counter() - t0
         if target.exists():
             executed.append(target)

@@ -1,25 +1,45 @@
 """Command line of ``python -m tetherlib sweep``; the implementation is ``tetherlib.analysis.sweeps``.
 
-Cheap to import: numpy and the simulator are imported when the command runs.
+Cheap to import: numpy and the simulator are imported when the command runs. Everything is
+checked before a case runs: the values of every axis, the number of cases (``--max-cases``),
+``--out`` (its folder is created; a second sweep on the same file refuses) and the scheduler
+(``--connect-timeout``). Exit status: 0 all cases ran, 1 some failed, 2 refused, 130 Ctrl-C.
 """
 from __future__ import annotations
 
 import sys
+import warnings
+
+#: default of --connect-timeout, s
+CONNECT_TIMEOUT = 10.0
 
 
-def _floats(text: str) -> list[float]:
+def _count(text: str, flag: str) -> int:
+    """Number of values of an axis ('600,650' or 'start:stop:count'), without building them."""
+    if text.count(":") == 2:
+        count = text.split(":")[2].strip()
+        if not count.isdigit() or int(count) < 1:
+            raise ValueError(f"{flag}={text!r}: the count of start:stop:count must be an integer >= 1")
+        return int(count)
+    return sum(1 for x in text.split(",") if x.strip())
+
+
+def _floats(text: str, flag: str = "--s0") -> list[float]:
     """'600,650' or '590:610:5' (start:stop:count, inclusive) as floats."""
     import numpy as np
 
-    if text.count(":") == 2:
-        a, b, c = text.split(":")
-        return [float(x) for x in np.linspace(float(a), float(b), int(c))]
-    return [float(x) for x in text.split(",") if x.strip()]
+    try:
+        if text.count(":") == 2:
+            a, b, _ = text.split(":")
+            return [float(x) for x in np.linspace(float(a), float(b), _count(text, flag))]
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"{flag}={text!r} is not a list of numbers ('600,650' or 'start:stop:count')") from None
 
 
 def add_arguments(parser) -> None:
     """Arguments of the ``sweep`` sub-command."""
-    from ..analysis.sweeps import RUN_FIELDS
+    from ..analysis.sweeps import MAX_CASES, RUN_FIELDS
     from .cli import add_param_arguments
 
     parser.add_argument("--s0", required=True, help="S0 values, m: '600,650' or 'start:stop:count'")
@@ -29,52 +49,99 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", default="results/sweep.jsonl", help="JSON-lines output (resumed if it exists)")
     parser.add_argument("--workers", type=int, default=2, help="processes of the local pool")
     parser.add_argument("--scheduler", default=None, help="address of a dask scheduler to run on instead")
+    parser.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT,
+                        help=f"s to wait for --scheduler to answer (default {CONNECT_TIMEOUT:g})")
+    parser.add_argument("--max-cases", type=int, default=MAX_CASES,
+                        help=f"refuse a grid of more cases (default {MAX_CASES})")
     parser.add_argument("--fresh", action="store_true", help="discard earlier results in --out")
     parser.add_argument("--no-progress", action="store_true")
+
+
+def _warn_one_line(message, category, filename, lineno, file=None, line=None):
+    print(f"tetherlib sweep: warning: {message}", file=sys.stderr)
+
+
+def _cases(args) -> list[dict]:
+    """The grid of the arguments, its size checked before any case is built."""
+    import math
+    from dataclasses import fields
+
+    from ..analysis.sweeps import grid
+    from ..model.params import TetherParams
+    from .cli import PARAM_FLAGS
+
+    if args.max_cases < 1:
+        raise ValueError(f"--max-cases={args.max_cases} must be >= 1")
+    texts = {"S0": ("--s0", args.s0)} | {name: (flag, getattr(args, name)) for name, (flag, _) in PARAM_FLAGS.items()}
+    sizes = {name: _count(text, flag) for name, (flag, text) in texts.items()}
+    for name, n in sizes.items():
+        if n == 0:
+            raise ValueError(f"{texts[name][0]}={texts[name][1]!r} has no value")
+    total = math.prod(sizes.values())
+    if total > args.max_cases:
+        axes = " x ".join(f"{texts[k][0]} {n}" for k, n in sizes.items() if n > 1)
+        raise ValueError(f"the sweep has {total:g} cases ({axes}), above --max-cases={args.max_cases}; "
+                         "use fewer values or raise --max-cases")
+    types = {f.name: type(f.default) for f in fields(TetherParams) if f.init}
+    axes = {}
+    for name, (flag, text) in texts.items():
+        if name == "S0":
+            continue
+        try:
+            axes[name] = [types[name](x.strip()) for x in text.split(",") if x.strip()]
+        except ValueError:
+            raise ValueError(f"{flag}={text!r} is not a comma list of {types[name].__name__} values") from None
+    return grid(max_cases=args.max_cases, S0=_floats(args.s0), **axes, t_end=args.t_end, dt_out=args.dt_out)
+
+
+def _client(args):
+    """The dask client of --scheduler, or None; one clear error if it does not answer."""
+    if not args.scheduler:
+        return None
+    if not args.connect_timeout > 0:
+        raise ValueError(f"--connect-timeout={args.connect_timeout} must be > 0 s")
+    from distributed import Client
+
+    try:
+        return Client(args.scheduler, timeout=args.connect_timeout)
+    except (OSError, TimeoutError, ValueError, TypeError) as err:
+        raise ValueError(f"--scheduler={args.scheduler!r} did not answer within --connect-timeout="
+                         f"{args.connect_timeout:g} s ({type(err).__name__}); is a dask scheduler running there?") from None
 
 
 def run(args) -> int:
     """Run the ``sweep`` sub-command; prints one line per case and a summary."""
     import numpy as np
 
-    from dataclasses import fields
+    from ..analysis.sweeps import SweepFileBusy, read_records, sweep
+    from ..model.outputs import check_output_file, plain_message
+    from .cli import flagged
 
-    from ..analysis.sweeps import grid, read_records, sweep
-    from ..model.params import TetherParams
-    from .cli import PARAM_FLAGS
-
-    types = {f.name: type(f.default) for f in fields(TetherParams) if f.init}
-    try:
+    with warnings.catch_warnings():
+        warnings.showwarning = _warn_one_line
         try:
-            s0s = _floats(args.s0)
-        except ValueError:
-            raise ValueError(f"--s0={args.s0!r} is not a list of numbers ('600,650' or 'start:stop:count')") from None
-        axes = {}
-        for name, (flag, _) in PARAM_FLAGS.items():
-            text = getattr(args, name)
+            if args.workers < 1:
+                raise ValueError(f"--workers={args.workers} must be >= 1")
+            cases = _cases(args)
+            check_output_file(args.out, "--out")
+            client = _client(args)
             try:
-                axes[name] = [types[name](x.strip()) for x in text.split(",") if x.strip()]
-            except ValueError:
-                raise ValueError(f"{flag}={text!r} is not a comma list of {types[name].__name__} values") from None
-        cases = grid(S0=s0s, **axes, t_end=args.t_end, dt_out=args.dt_out)
-        client = None
-        if args.scheduler:
-            from distributed import Client
-            client = Client(args.scheduler)
-        try:
-            table = sweep(cases, out=args.out, executor=client, max_workers=args.workers,
-                          progress=not args.no_progress, resume=not args.fresh)
-        finally:
-            if client is not None:
-                client.close()
-    except ValueError as err:
-        print(f"tetherlib sweep: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        kept = len(read_records(args.out))
-        print(f"tetherlib sweep: interrupted; {kept} finished cases kept in {args.out}; "
-              "run the same command again to resume", file=sys.stderr)
-        return 130
+                table = sweep(cases, out=args.out, executor=client, max_workers=args.workers,
+                              progress=not args.no_progress, resume=not args.fresh)
+            finally:
+                if client is not None:
+                    client.close()
+        except (ValueError, SweepFileBusy) as err:
+            print(f"tetherlib sweep: error: {flagged(err)}", file=sys.stderr)
+            return 2
+        except RuntimeError as err:
+            print(f"tetherlib sweep: error: {plain_message(err)}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt:
+            kept = len(read_records(args.out))
+            print(f"tetherlib sweep: interrupted; {kept} finished cases kept in {args.out}; "
+                  "run the same command again to resume", file=sys.stderr)
+            return 130
     for r in table:
         print(f"N={r['n_particles']:4d} {r['lumping']:8s} {r['crossing']:8s} {r['gravity']:6s} "
               f"S0={r['S0']:9.3f} -> {r['end']:12s} t={r['t_final']:9.1f} s "

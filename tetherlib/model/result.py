@@ -298,7 +298,7 @@ class SimulationResult:
         """Write every array and the metadata to a ``.npz`` file (lossless); returns the path.
 
         ``.npz`` is appended if missing and missing folders are created; a path that cannot be
-        written (a folder, below a file, empty) raises ``ValueError`` (``tetherlib.model.paths``).
+        written (a folder, below a file, empty) raises ``ValueError`` (``tetherlib.model.outputs``).
         """
         from .result_file import write
 
