@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from tetherlib import MAST_6, SimulationError, SimulationInterrupted, SimulationResult, simulate
 from tetherlib.apps import cli
 from tetherlib.model import simulate as simulate_module
+from tetherlib.model.outputs import dumps_finite
 from tetherlib.model.simulate import output_bytes
 
 SETTINGS = settings(max_examples=150, deadline=None, database=None, derandomize=True)
@@ -133,6 +134,25 @@ def test_a_normal_run_is_strict_json_with_nulls(capsys):
     assert cli.main(BASE + ["--json", "--t-end", "100"]) == 0
     d = _strict(capsys.readouterr().out)
     assert d["arrival_time"] is None and d["error"] is None and d["energy_drift"] < 1e-9
+
+
+JSONISH = st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
+                       lambda c: st.lists(c, max_size=4) | st.dictionaries(st.text(max_size=3), c, max_size=4),
+                       max_leaves=30)
+
+
+@SETTINGS
+@given(JSONISH)
+def test_dumps_finite_never_writes_a_nan_token(value):
+    def count(v):
+        if isinstance(v, float):
+            return 0 if math.isfinite(v) else 1
+        items = v.values() if isinstance(v, dict) else v if isinstance(v, list) else ()
+        return sum(count(x) for x in items)
+
+    text, bad = dumps_finite(value)
+    back = _strict(text)
+    assert count(back) == 0 and (count(value) == 0) == (bad == [])
 
 
 # -- 5. Ctrl-C -------------------------------------------------------------------------------------
