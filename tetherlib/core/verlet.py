@@ -220,6 +220,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, k, sys, max_steps, t_out, out_Y, i_
     Qt = np.zeros((M, 2))
     Vt = np.zeros((M, 2))
     Vh = np.zeros((M, 2))
+    Vh = np.zeros((M, 2))
     tiny = 1e-9 * Lc
     max_res = 0.0
     Y = Y0.copy()
