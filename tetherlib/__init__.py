@@ -5,11 +5,20 @@ along the tether and crossing its joints; the model is described in ``docs/model
 each importing only those below it: ``core`` (compiled kernels), ``model`` (parameters, system,
 ``simulate``), ``reference`` (dense oracle, scipy driver), ``analysis``, ``views``, ``apps``.
 """
-from .analysis.sweeps import sweep
-from .model.params import MAST, MAST_6, TetherParams
-from .model.result import SimulationError, SimulationInterrupted, SimulationResult
-from .model.simulate import simulate
-from .model.system import build_system
+import sys as _sys
+
+try:
+    from .analysis.sweeps import sweep
+    from .model.params import MAST, MAST_6, TetherParams
+    from .model.result import SimulationError, SimulationInterrupted, SimulationResult
+    from .model.simulate import simulate
+    from .model.system import build_system
+except KeyboardInterrupt:
+    if _sys.argv[:1] != ["-m"]:  # imported from Python: Ctrl-C stays a KeyboardInterrupt
+        raise
+    # loaded by ``python -m tetherlib`` (argv[0] is "-m" until the module runs): one line, 130
+    _sys.stderr.write("tetherlib: interrupted\n")
+    raise SystemExit(130) from None
 
 __all__ = ["MAST", "MAST_6", "TetherParams", "SimulationError", "SimulationInterrupted",
            "SimulationResult", "build_system", "simulate", "sweep"]
