@@ -2,11 +2,14 @@
 #   make reproduce   set up .venv (if missing), run every notebook headless, write results/
 #   make test        set up .venv (if missing), check the layers (import-linter), run the unit
 #                    tests and nbval over notebooks/
+# and two more:
+#   make test-browser  real-browser tests: JupyterLab, the app and the report in Debian's Chromium
+#   make app           the explorer as a web app on 127.0.0.1 (APP_ARGS="--port 8866 --no-browser")
 PY := .venv/bin/python
 # nbval options and test paths are in pyproject.toml; xdist must keep a notebook on one worker
 PYTEST_ARGS := -n 2 --dist loadfile
 
-.PHONY: reproduce test notebooks venv
+.PHONY: reproduce test test-browser app notebooks venv
 
 reproduce: $(PY)
 	$(PY) -m tetherlib reproduce --out results/
@@ -14,6 +17,18 @@ reproduce: $(PY)
 test: $(PY)
 	.venv/bin/lint-imports
 	$(PY) -m pytest $(PYTEST_ARGS)
+
+# Playwright drives Debian's Chromium (it cannot download a browser of its own here); the tests
+# start JupyterLab and the app on 127.0.0.1 and build a small report (a few minutes in all)
+CHROMIUM := /usr/bin/chromium
+CHROMIUM_LOG := $${TMPDIR:-/tmp}/tetherlib-apt-chromium.log
+test-browser: $(PY)
+	@test -x $(CHROMIUM) || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium; } \
+		>$(CHROMIUM_LOG) 2>&1 || { echo "test-browser: $(CHROMIUM) is missing and 'apt-get install -y chromium' failed (log: $(CHROMIUM_LOG))"; exit 1; }
+	$(PY) -m pytest tests/browser -p no:xdist
+
+app: $(PY)
+	$(PY) -m tetherlib app $(APP_ARGS)
 
 # re-execute the notebooks in place, so the stored outputs match the code
 notebooks: $(PY)

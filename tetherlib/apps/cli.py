@@ -18,6 +18,7 @@ import time
 #: sub-commands provided by other modules: name -> (module, help). Each module has
 #: ``add_arguments(parser)`` and ``run(args) -> int`` and is cheap to import.
 EXTERNAL = {
+    "app": ("tetherlib.apps.app", "serve the explorer as a web app (Voila) on 127.0.0.1"),
     "bench": ("tetherlib.apps.bench", "measure right-hand-side and whole-run costs"),
     "reproduce": ("tetherlib.apps.reproduce", "run every notebook headless, write figures and a report"),
     "sweep": ("tetherlib.apps.sweep_cli", "run a grid of cases (S0, N, ...) on a process pool or Dask"),

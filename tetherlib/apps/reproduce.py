@@ -6,8 +6,8 @@ paths behave as in JupyterLab. ``-p NAME VALUE`` reaches every notebook whose ``
 defines NAME; a notebook with a ``fig_dir`` parameter writes its figures straight into
 ``OUT/figures``, and any other ``*.png`` path parameter's file is copied there afterwards. The
 executed notebooks go to ``OUT/notebooks`` and an HTML report with the code hidden to
-``OUT/report``. ``--inplace`` instead re-executes the notebooks where they are (``make
-notebooks``), so the stored outputs match the code.
+``OUT/report`` (written by :mod:`tetherlib.apps.report`). ``--inplace`` instead re-executes
+the notebooks where they are (``make notebooks``), so the stored outputs match the code.
 """
 from __future__ import annotations
 
@@ -20,6 +20,8 @@ import shutil
 import sys
 import time
 from pathlib import Path
+
+from .report import write_report
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 
@@ -165,29 +167,6 @@ def execute_inplace(path: Path, timeout: float) -> None:
                    resources={"metadata": {"path": str(path.parent)}}).execute()
     nb.metadata.pop("widgets", None)  # widget views stay; their state (with images) is not stored
     nbformat.write(nb, path)
-
-
-def write_report(executed: list[Path], report_dir: Path, timings: dict) -> Path:
-    """One HTML page per executed notebook (code hidden) and an index linking them."""
-    import nbformat
-    from nbconvert import HTMLExporter
-
-    report_dir.mkdir(parents=True, exist_ok=True)
-    exporter = HTMLExporter(exclude_input=True, exclude_input_prompt=True, exclude_output_prompt=True)
-    rows = []
-    for path in executed:
-        nb = nbformat.read(path, as_version=4)
-        nb.metadata.pop("widgets", None)
-        body, _ = exporter.from_notebook_node(nb)
-        (report_dir / f"{path.stem}.html").write_text(body, encoding="utf-8")
-        title = next((c.source.splitlines()[0].lstrip("# ") for c in nb.cells
-                      if c.cell_type == "markdown" and c.source), path.stem)
-        rows.append(f'<li><a href="{path.stem}.html">{title}</a> ({timings.get(path.name, 0):.0f} s)</li>')
-    index = report_dir / "index.html"
-    index.write_text("<html><head><meta charset='utf-8'><title>tetherlib report</title></head><body>"
-                     "<h1>tetherlib: reproduction of Fujii et al.</h1><p>Figures: <a href='../figures/'>"
-                     "figures/</a></p><ol>" + "".join(rows) + "</ol></body></html>", encoding="utf-8")
-    return index
 
 
 def _error(message) -> int:

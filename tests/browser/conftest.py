@@ -1,0 +1,145 @@
+"""Real-browser tests (``make test-browser``): Debian's Chromium driven by Playwright.
+
+Servers run on 127.0.0.1 on free ports, each in its own process group, and are stopped by their
+fixtures (also when a test fails). Every request a page makes is recorded: one that leaves this
+machine fails the test. Widget-change latencies are printed at the end of the run.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import time
+from pathlib import Path
+from urllib.parse import urlparse
+
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run"]
+ROOT = Path(__file__).resolve().parents[2]
+LATENCIES: list[tuple[str, str, float]] = []
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_listening(port: int, proc: subprocess.Popen, log: Path, timeout: float = 120.0) -> None:
+    """Wait until something accepts connections on 127.0.0.1:port; fail if ``proc`` exits first."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if proc.poll() is not None:
+            pytest.fail(f"server exited with status {proc.returncode}:\n{log.read_text()[-3000:]}")
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.2)
+    pytest.fail(f"nothing listens on 127.0.0.1:{port} after {timeout:.0f} s:\n{log.read_text()[-3000:]}")
+
+
+def start(cmd: list[str], log: Path, **kwargs) -> subprocess.Popen:
+    """Start ``cmd`` in a new process group, output to ``log``."""
+    out = open(log, "wb")  # noqa: SIM115 -- closed by stop()
+    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            start_new_session=True, **kwargs)
+    proc.log_file = out
+    return proc
+
+
+def stop(proc: subprocess.Popen, sig: int = signal.SIGTERM, timeout: float = 20.0) -> list[int]:
+    """Stop the process group ``proc`` leads (``sig``, then SIGKILL after ``timeout``) and the
+    processes it started in groups of their own (kernels).
+
+    Returns
+    -------
+    list of int
+        Descendants that were still running after ``proc`` had stopped (then killed here).
+    """
+    import psutil
+
+    try:
+        descendants = psutil.Process(proc.pid).children(recursive=True) if proc.poll() is None else []
+    except psutil.NoSuchProcess:
+        descendants = []
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, sig)
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        except ProcessLookupError:
+            pass
+    proc.log_file.close()
+    _, alive = psutil.wait_procs(descendants, timeout=10)
+    for child in alive:
+        child.kill()
+    return [child.pid for child in alive]
+
+
+def record_latency(where: str, control: str, seconds: float) -> None:
+    LATENCIES.append((where, control, seconds))
+
+
+def pytest_terminal_summary(terminalreporter):
+    if LATENCIES:
+        terminalreporter.section("widget change latency (release of the control -> new figure image)")
+        for where, control, seconds in LATENCIES:
+            terminalreporter.write_line(f"{where:12s} {control:28s} {seconds:6.2f} s")
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """A Chromium context with a fresh user-data dir; ``browser.requests`` lists every URL asked for."""
+    from playwright.sync_api import sync_playwright
+
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"{CHROMIUM} is missing: run `make test-browser`, which installs Debian's chromium")
+    profile = Path(os.environ.get("TMPDIR", "/tmp")) / f"tetherlib-chromium-{os.getpid()}"
+    with sync_playwright() as pw:
+        context = pw.chromium.launch_persistent_context(
+            str(profile), executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
+            viewport={"width": 1400, "height": 1000})
+        context.requests = []
+        context.on("request", lambda request: context.requests.append(request.url))
+        try:
+            yield context
+        finally:
+            context.close()
+            shutil.rmtree(profile, ignore_errors=True)
+
+
+def external(urls, allowed_ports=()) -> list[str]:
+    """The URLs that would leave this machine (or reach a local port not in ``allowed_ports``)."""
+    bad = []
+    for url in urls:
+        u = urlparse(url)
+        if u.scheme in ("data", "blob", "file", "about", "chrome-extension", "devtools"):
+            continue
+        if u.scheme in ("http", "https", "ws", "wss") and u.hostname == "127.0.0.1" and u.port in allowed_ports:
+            continue
+        bad.append(url)
+    return bad
+
+
+@pytest.fixture()
+def page(browser):
+    """A new tab, closed afterwards; the request log starts empty."""
+    p = browser.new_page()
+    browser.requests.clear()
+    yield p
+    p.close()
+
+
+def screenshot(page, name: str) -> None:
+    """Save a full-page PNG into ``$TETHERLIB_SCREENSHOTS`` when that is set (for a person to look at)."""
+    folder = os.environ.get("TETHERLIB_SCREENSHOTS")
+    if folder:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(Path(folder) / f"{name}.png"), full_page=True)

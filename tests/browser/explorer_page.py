@@ -1,0 +1,75 @@
+"""Driving the explorer widget in a page (JupyterLab or Voila): find it, move S0, pick N, time it."""
+from __future__ import annotations
+
+import hashlib
+import time
+
+#: the explorer: the widget box that holds the S0 slider; its figure is the image in its output
+EXPLORER = ".widget-vbox:has(.widget-slider)"
+FIGURE = f"{EXPLORER} .widget-output img"
+ERRORS = ("Traceback", "Error displaying widget", "model not found", "Exception")
+
+
+def figure_hash(page) -> str:
+    """SHA-256 of the explorer figure's image bytes (its data URL)."""
+    return hashlib.sha256(page.locator(FIGURE).first.get_attribute("src").encode()).hexdigest()
+
+
+def wait_figure(page, timeout_s: float) -> None:
+    """Wait until the explorer shows a decoded figure, and bring it into view."""
+    page.wait_for_selector(FIGURE, timeout=timeout_s * 1000)
+    page.wait_for_function(f"() => {{ const i = document.querySelector({FIGURE!r}); "
+                           "return i && i.complete && i.naturalWidth > 0; }", timeout=timeout_s * 1000)
+    page.locator(EXPLORER).first.scroll_into_view_if_needed()
+
+
+def _wait_new_figure(page, old_src: str, timeout_s: float) -> float:
+    """Wait until the figure's image differs from ``old_src`` and is decoded; the time it happened."""
+    page.wait_for_function(
+        "([sel, old]) => { const i = document.querySelector(sel); "
+        "return i && i.getAttribute('src') !== old && i.complete && i.naturalWidth > 0; }",
+        arg=[FIGURE, old_src], timeout=timeout_s * 1000, polling="raf")
+    return time.perf_counter()
+
+
+def drag_s0(page, dx: float, timeout_s: float = 180.0) -> tuple[str, str, float]:
+    """Drag the S0 slider's handle by ``dx`` pixels and release it.
+
+    Returns
+    -------
+    (old readout, new readout, seconds from the release to the new image)
+    """
+    slider = page.locator(f"{EXPLORER} .widget-slider").first
+    handle = slider.locator(".noUi-handle").first
+    readout = slider.locator(".widget-readout").first
+    before, old_src = readout.inner_text(), page.locator(FIGURE).first.get_attribute("src")
+    slider.scroll_into_view_if_needed()  # JupyterLab scrolls inside the notebook panel
+    box = handle.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + dx, y, steps=8)
+    page.mouse.up()
+    released = time.perf_counter()
+    shown = _wait_new_figure(page, old_src, timeout_s)
+    return before, readout.inner_text(), shown - released
+
+
+def select_n(page, value: int, timeout_s: float = 180.0) -> tuple[str, float]:
+    """Choose N = ``value`` in the N selector; the previous choice and seconds to the new image."""
+    select = page.locator(f'{EXPLORER} .widget-dropdown:has(label:text-is("N")) select').first
+    before = select.locator("option:checked").inner_text()
+    old_src = page.locator(FIGURE).first.get_attribute("src")
+    select.select_option(label=str(value))
+    chosen = time.perf_counter()
+    return before, _wait_new_figure(page, old_src, timeout_s) - chosen
+
+
+def error_texts(page) -> list[str]:
+    """Texts on the page that tell of an error: stderr/error outputs and widget failures."""
+    texts = page.locator('[data-mime-type="application/vnd.jupyter.stderr"], .jp-OutputArea-output')
+    return [t for t in texts.all_inner_texts() if any(e in t for e in ERRORS)]
+
+
+def status_text(page) -> str:
+    return page.locator(f"{EXPLORER} > .widget-html").first.inner_text()
