@@ -75,8 +75,8 @@ def normalise_case(case) -> dict:
     if unknown:
         raise ValueError(f"case field(s) {sorted(unknown)} not allowed; allowed: "
                          f"{', '.join(PARAM_FIELDS + tuple(RUN_FIELDS))}")
-    full = {k: case.get(k, _DEFAULTS[k]) for k in PARAM_FIELDS}
-    params = TetherParams(**full)  # validates, names the bad field
+    # only the given fields: the rest take the dataclass defaults (an unset drive is inferred)
+    params = TetherParams(**{k: case[k] for k in PARAM_FIELDS if k in case})  # validates, names the bad field
     full = params.as_dict()
     for k, default in RUN_FIELDS.items():
         full[k] = case.get(k, default)

@@ -36,6 +36,14 @@ PARAM_FLAGS = {
     "m_mother": ("--m-mother", "mother satellite mass, kg"),
     "m_sub": ("--m-sub", "subsatellite mass, kg"),
     "m_crawler": ("--m-crawler", "crawler mass, kg"),
+    "drive_speed": ("--drive-speed", "speed drive: the crawler's speed along the tether, m/s (> 0 toward "
+                    "the subsatellite, 0 holds it)"),
+    "drive_ramp": ("--drive-ramp", "speed drive: duration of the (1 - cos) speed ramps, s"),
+    "stop_at": ("--stop-at", "speed drive: arc length from the mother where the crawler stops and the run ends, m"),
+    "drive_force": ("--drive-force", "force drive: thrust along the tether on the crawler, N (> 0 toward the "
+                    "subsatellite)"),
+    "friction": ("--friction", "force drive: Coulomb friction coefficient"),
+    "friction_viscous": ("--friction-viscous", "force drive: viscous friction coefficient, N s/m"),
 }
 
 
@@ -63,7 +71,19 @@ def add_param_arguments(p: argparse.ArgumentParser, as_lists: bool = False) -> N
         elif name in OPTIONS:
             p.add_argument(flag, dest=name, choices=list(OPTIONS[name]), default=d, help=f"{help_} (default {d})")
         else:
-            p.add_argument(flag, dest=name, type=type(d), default=d, help=f"{help_} (default {d})")
+            p.add_argument(flag, dest=name, type=param_type(name), default=d,
+                           help=f"{help_} (default {'not given' if d is None else d})")
+
+
+def param_type(name: str) -> type:
+    """The type a flag's value is parsed as: that of the field's default; float for a field
+    whose default is None (not given: e.g. ``drive_speed``, ``stop_at``)."""
+    from dataclasses import fields
+
+    from ..model.params import TetherParams
+
+    d = next(f.default for f in fields(TetherParams) if f.name == name)
+    return float if d is None else type(d)
 
 
 def _simulate_arguments(p: argparse.ArgumentParser) -> None:
@@ -183,6 +203,9 @@ def _report(res, args, params, wall, failed) -> tuple[str, dict, str | None]:
          # well-conditioned companions of the arrival time (see README: slack and buckling)
          "first_negative_tension": res.slack()["first_time"],
          "first_within_100m": (res.time_within(100.0) if res.S0 is not None else None),
+         # the crawler's drive (zeros without one): work done (J), largest force (N), friction loss (J)
+         "drive_work": float(res.drive_work[-1]), "max_drive_force": res.max_drive_force,
+         "friction_loss": float(res.friction_loss[-1]),
          "wall_time": wall, "error": failed, "params": params.as_dict(), "S0": args.s0}
     text, bad = dumps_finite(d)
     if bad:

@@ -64,11 +64,8 @@ def _warn_one_line(message, category, filename, lineno, file=None, line=None):
 def _cases(args) -> list[dict]:
     """The grid of the arguments, its size checked before any case is built."""
     import math
-    from dataclasses import fields
-
     from ..analysis.sweeps import grid
-    from ..model.params import TetherParams
-    from .cli import PARAM_FLAGS
+    from .cli import PARAM_FLAGS, param_type
 
     if args.max_cases < 1:
         raise ValueError(f"--max-cases={args.max_cases} must be >= 1")
@@ -82,13 +79,14 @@ def _cases(args) -> list[dict]:
         axes = " x ".join(f"{texts[k][0]} {n}" for k, n in sizes.items() if n > 1)
         raise ValueError(f"the sweep has {total:g} cases ({axes}), above --max-cases={args.max_cases}; "
                          "use fewer values or raise --max-cases")
-    types = {f.name: type(f.default) for f in fields(TetherParams) if f.init}
+    types = {name: param_type(name) for name in PARAM_FLAGS}  # float for fields unset by default
     axes = {}
     for name, (flag, text) in texts.items():
         if name == "S0":
             continue
         try:
-            axes[name] = [types[name](x.strip()) for x in text.split(",") if x.strip()]
+            # "None" (the list default of a field unset by default, e.g. --drive-speed) leaves it unset
+            axes[name] = [None if x.strip() == "None" else types[name](x.strip()) for x in text.split(",") if x.strip()]
         except ValueError:
             raise ValueError(f"{flag}={text!r} is not a comma list of {types[name].__name__} values") from None
     return grid(max_cases=args.max_cases, S0=_floats(args.s0), **axes, t_end=args.t_end, dt_out=args.dt_out)

@@ -10,6 +10,9 @@ every velocity constraint of the new configuration holds.
 - ``plastic``: the same impulse with the relative speed that keeps momentum and loses energy;
   identical to the mass-weighted projection onto the new velocity constraints.
 - ``paper``: the paper's Eqs. 14-15 as printed, then a mass-weighted projection.
+
+A speed-driven crawler (``speed_crossing``) keeps its prescribed speed whatever ``sys.crossing``:
+the same internal impulse with the prescribed relative speed; the energy it changes is the drive's.
 """
 from __future__ import annotations
 
@@ -18,9 +21,11 @@ import math
 import numpy as np
 from numba import njit
 
+from . import rigid_drive
+from .drive import profile
 from .geometry import bend_angle, joint_geometry
 from .rigid import project_velocities
-from .system import CROSS_ELASTIC, CROSS_PAPER, TETHER_ELASTIC
+from .system import CROSS_ELASTIC, CROSS_PAPER, DRIVE_SPEED, TETHER_ELASTIC
 
 #: impulse_crossing status: the crawler goes on past the joint
 CROSSED = 0
@@ -188,6 +193,46 @@ def cross_joint(t, Y, J, forward, sys):
     M = sys.minv.shape[0]
     pos = Y[:M]
     vel = Y[M:2 * M]
+    if sys.drive == DRIVE_SPEED:
+        return speed_crossing(t, pos, vel, J, forward, sys)
     if sys.crossing == CROSS_PAPER:
         return paper_crossing(pos, vel, J, forward, sys)
     return impulse_crossing(pos, vel, J, forward, sys)
+
+
+@njit(cache=True)
+def speed_crossing(t, pos, vel, J, forward, sys):
+    """A speed-driven crawler at joint J (time t, s) keeps its prescribed speed, in place.
+
+    Its velocity relative to particle J turns from u (along the old string) to sdot_p(t) e_new
+    (e_new the new string's unit vector toward the subsatellite). The internal impulse doing it,
+    +P on the crawler and -P on the tether at J, is P = K^-1 (sdot_p e_new - u) with
+    K = W + I / m_c (W the tether's mobility at J): it conserves linear and angular momentum,
+    and changes the kinetic energy by P . (u + u') / 2, which is the drive's work. Returns
+    (new string index, sdot after (m/s), CROSSED, or STUCK if the profile has no speed onward).
+    """
+    N = pos.shape[0] - 1
+    minv = sys.minv
+    old, new, ex, ey = joint_geometry(pos, J, forward)
+    W = tether_mobility(pos, J, sys)
+    mci = minv[N]
+    k00 = W[0, 0] + mci
+    k01 = W[0, 1]
+    k10 = W[1, 0]
+    k11 = W[1, 1] + mci
+    det = k00 * k11 - k01 * k10
+    sdot = profile(t, sys.drive_par)[1]
+    status = CROSSED if (sdot > 0.0 if forward else sdot < 0.0) else STUCK
+    rx = sdot * ex - (vel[N, 0] - vel[J, 0])
+    ry = sdot * ey - (vel[N, 1] - vel[J, 1])
+    px = (k11 * rx - k01 * ry) / det
+    py = (-k10 * rx + k00 * ry) / det
+    vel[N, 0] += mci * px
+    vel[N, 1] += mci * py
+    vel[J, 0] -= minv[J] * px
+    vel[J, 1] -= minv[J] * py
+    project_velocities(pos, vel, 0, sys)  # the tether passes -P on through its rigid strings
+    pos[N, 0] = pos[J, 0]
+    pos[N, 1] = pos[J, 1]
+    rigid_drive.project_velocities(pos, vel, new, sys, t)
+    return new, sdot, status

@@ -7,6 +7,7 @@ model is one kernel module plus a branch here:
 - ``residual(Y, k, sys)``: largest constraint violation, m;
 - ``restore(Y, k, sys, tol)``: project the state back onto the constraints;
 - ``tensions(t, Y, k, sys, out)``: string tensions, N;
+- ``drive_forces(ts, Ys, ks, sys, force, friction)``: the crawler's drive and friction forces, N;
 - ``string_coordinate(p_prev, p_next, c, sys)``: where the crawler is along its string, m.
 """
 from __future__ import annotations
@@ -16,8 +17,17 @@ import math
 import numpy as np
 from numba import njit
 
-from . import elastic, rigid
-from .system import TETHER_ELASTIC
+from . import drive, elastic, rigid, rigid_drive
+from .system import DRIVE_NONE, DRIVE_SPEED, TETHER_ELASTIC
+
+
+@njit(cache=True)
+def _rigid_accel(t, pos, vel, k, sys, acc):
+    # the free crawler keeps the rigid chain's own solve: its numbers stay bit-identical
+    if sys.drive == DRIVE_NONE or k == 0:
+        rigid.accel(t, pos, vel, k, sys, acc)
+    else:
+        rigid_drive.accel(t, pos, vel, k, sys, acc)
 
 
 @njit(cache=True)
@@ -29,7 +39,9 @@ def rhs(t, Y, F, k, sys):
     M = sys.minv.shape[0]
     F[:M] = Y[M:2 * M]
     F[2 * M:] = 0.0
-    rigid.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
+    _rigid_accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
+    if sys.drive != DRIVE_NONE:
+        drive.accumulate(Y, F, k, sys)
 
 
 @njit(cache=True)
@@ -60,6 +72,8 @@ def residual(Y, k, sys):
     """Largest constraint violation of the positions in Y, m."""
     if sys.tether == TETHER_ELASTIC:
         return elastic.residual(Y[:sys.minv.shape[0]], k)
+    if sys.drive == DRIVE_SPEED and drive.has_clock(Y, sys):
+        return rigid_drive.residual(drive.clock(Y, sys), Y[:sys.minv.shape[0]], k, sys)
     return rigid.residual(Y[:sys.minv.shape[0]], k, sys.Lc)
 
 
@@ -72,6 +86,11 @@ def restore(Y, k, sys, tol):
     M = sys.minv.shape[0]
     if sys.tether == TETHER_ELASTIC:
         return elastic.restore(Y[:M], Y[M:2 * M], k, sys, tol, 5)
+    if sys.drive == DRIVE_SPEED and drive.has_clock(Y, sys):
+        t = drive.clock(Y, sys)
+        r = rigid_drive.project_positions(Y[:M], k, sys, t, tol, 5)
+        rigid_drive.project_velocities(Y[:M], Y[M:2 * M], k, sys, t)
+        return r
     r = rigid.project_positions(Y[:M], k, sys, tol, 5)
     rigid.project_velocities(Y[:M], Y[M:2 * M], k, sys)
     return r
@@ -85,7 +104,7 @@ def tensions(t, Y, k, sys, acc, out):
         elastic.tensions(Y, sys, out)
         return
     pos = Y[:M]
-    rigid.accel(t, pos, Y[M:2 * M], k, sys, acc)
+    _rigid_accel(t, pos, Y[M:2 * M], k, sys, acc)
     for j in range(1, M - 1):
         dx = pos[j, 0] - pos[j - 1, 0]
         dy = pos[j, 1] - pos[j - 1, 1]
@@ -103,3 +122,20 @@ def diagnose(ts, Ys, ks, sys, tension, sigma, res):
         tensions(ts[i], Ys[i], k, sys, acc, tension[i])
         sigma[i] = crawler_sigma(Ys[i, :M], k, sys) if k > 0 else np.nan
         res[i] = residual(Ys[i], k, sys)
+        if sys.drive == DRIVE_SPEED and k > 0:  # the stored states have no clock: ts[i] is it
+            res[i] = max(res[i], drive.speed_residual(ts[i], Ys[i, :M], k, sys))
+
+
+@njit(cache=True)
+def drive_forces(ts, Ys, ks, sys, force, friction):
+    """Per stored sample: the drive's force and the friction force on the crawler along its
+    string (N; > 0 toward the subsatellite; 0 without a drive or a crawler)."""
+    M = sys.minv.shape[0]
+    acc = np.zeros((M, 2))
+    for i in range(Ys.shape[0]):
+        force[i] = friction[i] = 0.0
+        if sys.drive == DRIVE_NONE or ks[i] == 0 or sys.tether == TETHER_ELASTIC:
+            continue
+        rigid_drive.accel(ts[i], Ys[i, :M], Ys[i, M:2 * M], ks[i], sys, acc)
+        force[i] = sys.lam[M - 1]
+        friction[i] = sys.lam[M]

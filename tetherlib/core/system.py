@@ -39,6 +39,12 @@ ACC_ROWS = 2  #: accumulator rows a model with any of them appends
 ACC_DISSIPATED = (0, 0)  #: energy dissipated inside the tether (string damping)
 ACC_DRIVE_WORK = (0, 1)  #: work done by the crawler's drive on the system
 ACC_FRICTION = (1, 0)  #: energy lost to friction between the crawler and the tether
+ACC_CLOCK = (1, 1)  #: the time, s (rate 1): what a time-dependent constraint reads between steps
+
+# crawler drives (``tetherlib.core.drive``)
+DRIVE_NONE = 0  #: the paper's free crawler
+DRIVE_SPEED = 1  #: prescribed arc length s(t): one more constraint, its multiplier the drive force
+DRIVE_FORCE = 2  #: a thrust along the tether, with Coulomb and viscous friction
 
 
 class System(NamedTuple):
@@ -65,8 +71,14 @@ class System(NamedTuple):
         Accumulator rows appended to the state (0, or ``ACC_ROWS``).
     ws : ndarray (5, N-1)
         Work arrays of the multiplier solve (tridiagonal, border, Thomas sweep).
-    lam : ndarray (N,)
-        Multipliers of the last solve: strings 1..N-1, then the crawler.
+    lam : ndarray (N,), or (N + 2,) with a drive
+        Multipliers of the last solve: strings 1..N-1, then the crawler; with a drive then the
+        drive force and the friction force on the crawler along its string, N.
+    drive : int
+        Code of the crawler's drive (``DRIVE_*``); with one, ``ws`` has 7 rows and the state
+        carries the accumulator rows.
+    drive_par : ndarray (``tetherlib.core.drive.N_PAR``,)
+        The drive's profile, thrust and friction (slots ``tetherlib.core.drive.PAR_*``).
     """
 
     m: np.ndarray
@@ -83,6 +95,8 @@ class System(NamedTuple):
     n_acc: int
     ws: np.ndarray
     lam: np.ndarray
+    drive: int
+    drive_par: np.ndarray
 
     @property
     def n_particles(self) -> int:

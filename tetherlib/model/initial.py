@@ -104,14 +104,19 @@ def starting_string(params: TetherParams, S0: float, Y: np.ndarray) -> tuple[int
 
     Off a joint the string is the one containing S0. On a joint (S0 = j*Lc to 1e-9 Lc) the
     crawler starts on the string into which its along-tether acceleration points; at an end
-    body whose pull holds it there, the run ends at t = 0.
+    body whose pull holds it there, the run ends at t = 0. A speed-driven crawler starts on the
+    string ahead of it.
     """
     N = params.n_particles
     Lc = params.string_length
     j = round(S0 / Lc)
     if abs(S0 - j * Lc) > 1e-9 * Lc:
         return min(int(S0 // Lc) + 1, N - 1), None
-    sys = build_system(params)
+    if params.drive == "speed" and params.drive_speed != 0.0:
+        # a speed drive leaves the joint the way it drives (its acceleration at t = 0 may be 0)
+        ahead = params.drive_speed > 0.0
+        return min(max(j + 1 if ahead else j, 1), N - 1), None
+    sys = build_system(params, S0=S0)
     if j == 0:
         return 1, ("mother" if along_string_accel(sys, Y, 1) < 0.0 else None)
     if j == N - 1:

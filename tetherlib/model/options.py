@@ -11,6 +11,7 @@ Lumping = Literal["paper", "conserve"]
 Gravity = Literal["exact", "linear"]
 Crossing = Literal["elastic", "plastic", "paper"]
 Tether = Literal["rigid", "elastic"]
+Drive = Literal["none", "speed", "force"]
 
 #: option field -> {choice: meaning}; the first choice is the default
 OPTIONS: dict[str, dict[str, str]] = {
@@ -31,8 +32,15 @@ OPTIONS: dict[str, dict[str, str]] = {
         "rigid": "massless rigid strings of constant length (the paper's assumption 4; they may push)",
         "elastic": "tension-only spring-damper strings: EA * strain + damping while stretched, 0 while slack",
     },
+    "drive": {
+        "none": "the paper's free crawler (no driving force)",
+        "speed": "prescribed arc length: speed drive_speed (m/s) with (1 - cos) ramps of drive_ramp (s), "
+                 "optionally stopping at stop_at (m); the drive force is the constraint's multiplier",
+        "force": "thrust drive_force (N) along the tether, reaction on the tether, Coulomb friction "
+                 "coefficient friction and viscous friction friction_viscous (N s/m)",
+    },
 }
-_TYPES = {"lumping": Lumping, "gravity": Gravity, "crossing": Crossing, "tether": Tether}
+_TYPES = {"lumping": Lumping, "gravity": Gravity, "crossing": Crossing, "tether": Tether, "drive": Drive}
 assert all(tuple(OPTIONS[k]) == get_args(t) for k, t in _TYPES.items())
 
 
@@ -52,6 +60,11 @@ def default(field: str) -> str:
 AXIAL_STIFFNESS = 5.0e4
 #: damping ratio of each string's axial mode (the loss factor of such fibres is a few percent)
 DAMPING_RATIO = 0.02
+
+# -- the driven crawler (``docs/model.md``, driven crawler) -----------------------------------
+#: m/s, creep speed of the regularised Coulomb friction -mu |N| tanh(sdot / v): below it the
+#: friction falls smoothly to zero, so a crawler that would stick creeps at about this speed
+FRICTION_CREEP_SPEED = 1e-3
 
 # -- run settings: the defaults of ``simulate`` (and of everything that runs it) ---------------
 T_END = 20000.0  #: s, when a run stops if the crawler has not reached an end body

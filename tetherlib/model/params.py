@@ -12,6 +12,8 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from .drive import DRIVE_FIELD_NAMES
+from .drive import check_fields as check_drive_fields
 from .options import AXIAL_STIFFNESS, DAMPING_RATIO, OPTIONS, choices, default
 
 MU_EARTH = 3.986004418e14  #: Earth's gravitational parameter, m^3/s^2
@@ -110,6 +112,25 @@ class TetherParams:
     damping_ratio : float or None
         Damping ratio zeta of each string's axial mode (0 ... 10; None:
         ``options.DAMPING_RATIO`` = 0.02). Must be None for the rigid tether.
+    drive : {"none", "speed", "force"} or None
+        The crawler's drive (``docs/model.md``, driven crawler); None (default): inferred, ``speed``
+        if ``drive_speed`` is given, ``force`` if ``drive_force`` is, else ``none`` (the paper's
+        free crawler). Fields of one drive given with the other raise ``ValueError``.
+    drive_speed : float or None
+        Speed drive: cruise speed V along the tether, m/s (-1e3 ... 1e3; > 0 toward the
+        subsatellite; 0 holds the crawler where it is).
+    drive_ramp : float
+        Speed drive: duration of the (1 - cos) speed ramp at the start (and before a stop), s (>= 0).
+    stop_at : float or None
+        Speed drive: arc length from the mother where the crawler stops and the run ends, m
+        (0 <= stop_at <= L, ahead of S0); None: it drives on to the end body.
+    drive_force : float or None
+        Force drive: thrust along the tether on the crawler, N (> 0 toward the subsatellite), the
+        reaction on the tether at the crawler's point.
+    friction : float
+        Force drive: Coulomb friction coefficient between crawler and tether (0 ... 10).
+    friction_viscous : float
+        Force drive: viscous friction coefficient, N s/m (>= 0).
     mu : float
         Gravitational parameter of the central body, m^3/s^2 (> 0).
     r_earth : float
@@ -129,6 +150,13 @@ class TetherParams:
     tether: str = default("tether")
     axial_stiffness: float | None = None
     damping_ratio: float | None = None
+    drive: str | None = None
+    drive_speed: float | None = None
+    drive_ramp: float = 0.0
+    stop_at: float | None = None
+    drive_force: float | None = None
+    friction: float = 0.0
+    friction_viscous: float = 0.0
     mu: float = MU_EARTH
     r_earth: float = R_EARTH
     _masses: np.ndarray = field(init=False, repr=False, compare=False)
@@ -145,6 +173,8 @@ class TetherParams:
             raise ValueError(f"n_particles={n!r} must be an integer, 2 <= n_particles <= {MAX_PARTICLES} "
                              "(end bodies included)")
         object.__setattr__(self, "n_particles", int(n))
+        for name, value in check_drive_fields(self).items():
+            object.__setattr__(self, name, value)
         for name in OPTIONS:
             _check_option(name, getattr(self, name), choices(name))
         self._check_tether()
@@ -233,7 +263,12 @@ class TetherParams:
         return float(np.dot(self._masses, s) / self._masses.sum())
 
     def with_(self, **changes) -> "TetherParams":
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).
+
+        Changing a drive field without ``drive`` infers the drive again (``drive=None``).
+        """
+        if "drive" not in changes and any(name in changes for name in DRIVE_FIELD_NAMES):
+            changes["drive"] = None
         return replace(self, **changes)
 
     def as_dict(self) -> dict:

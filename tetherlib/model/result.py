@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import drive
 from . import invariants as inv
 from .options import WITHIN
 from .params import TetherParams
@@ -23,6 +24,8 @@ CROSSING_DTYPE = np.dtype([
 ])
 
 END_BODIES = ("mother", "subsatellite")
+#: how a run ends when the crawler arrives: at an end body, or (speed drive) at its stop position
+ARRIVALS = END_BODIES + ("stop",)
 
 
 @dataclass
@@ -60,6 +63,10 @@ class SimulationResult:
         Since t = 0, J: energy dissipated inside the tether, work done by the crawler's drive
         on the system, energy lost to friction between crawler and tether (zeros for a model
         without them). The energy balance is E - E0 = drive_work - friction_loss - dissipated.
+    drive_force : ndarray (n,)
+        Force of the crawler's drive on the crawler along its string, N (> 0 toward the
+        subsatellite; the reaction acts on the tether): the speed drive's multiplier or the
+        force drive's thrust; zeros without a drive.
     is_event : ndarray (n,) bool
         True for samples taken at a crossing or at the arrival.
     crossings : structured ndarray
@@ -90,6 +97,7 @@ class SimulationResult:
     dissipated: np.ndarray
     drive_work: np.ndarray
     friction_loss: np.ndarray
+    drive_force: np.ndarray
     is_event: np.ndarray
     crossings: np.ndarray
     end: str
@@ -106,8 +114,22 @@ class SimulationResult:
 
     @property
     def arrival_time(self) -> float | None:
-        """Time the crawler reached an end body, s (None if it did not)."""
-        return self.t_final if self.end in END_BODIES else None
+        """Time the crawler reached an end body or (speed drive) its stop position, s (None if
+        it did not)."""
+        return self.t_final if self.end in ARRIVALS else None
+
+    @property
+    def prescribed_s(self) -> np.ndarray | None:
+        """The speed drive's prescribed arc length from the mother at the sample times (n,), m;
+        None for a run without it."""
+        if self.params.drive != "speed":
+            return None
+        return drive.prescribed(drive.parameters(self.params, self.S0), self.t)[0]
+
+    @property
+    def max_drive_force(self) -> float:
+        """Largest magnitude of the drive's force over the stored samples, N (0 without a drive)."""
+        return float(np.max(np.abs(self.drive_force))) if self.drive_force.size else 0.0
 
     @property
     def neutral_point(self) -> float:
@@ -292,7 +314,8 @@ class SimulationResult:
 
     # -- persistence ---------------------------------------------------------------------
     _ARRAYS = ("t", "Y", "k", "sigma", "s", "tension", "energy", "angular_momentum", "jacobi",
-               "residual", "strain_energy", "dissipated", "drive_work", "friction_loss", "is_event", "crossings")
+               "residual", "strain_energy", "dissipated", "drive_work", "friction_loss", "drive_force", "is_event",
+               "crossings")
 
     def save(self, path) -> Path:
         """Write every array and the metadata to a ``.npz`` file (lossless); returns the path.

@@ -8,16 +8,19 @@ of the events (crossings, the arrival, the failure) with the state at each.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core import drive as cd
 from ..core import integrator as ci
 from ..core.crossing import STUCK, cross_joint
-from ..core.dynamics import diagnose
+from ..core.dynamics import diagnose, drive_forces
 from ..core.geometry import bend_angle, joint_geometry
-from ..core.system import ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRICTION, System
+from ..core.system import ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRICTION, DRIVE_NONE, DRIVE_SPEED, GRAV_LINEAR, System
+from . import drive as md
 from . import invariants as inv
 from .params import TetherParams
 from .result import CROSSING_DTYPE, SimulationResult
@@ -94,7 +97,8 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
     -------
     RunLog
         ``end`` is ``mother``, ``subsatellite``, ``t_end``, ``stuck`` (the crossing map left
-        the crawler no speed past a joint: it stays there), ``interrupted`` or ``failed``.
+        the crawler no speed past a joint: it stays there), ``stop`` (a speed-driven crawler at
+        its stop position), ``interrupted`` or ``failed``.
     """
     N = sys.m.shape[0] - 1
     M = N + 1
@@ -105,8 +109,9 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
     if joined is not None:
         log.end = joined
         return log
+    stop = _DriveStop(sys)
     while True:
-        out = integrate(t, Y, k, t_end)
+        out = integrate(t, Y, k, stop.next_break(t, t_end))
         t, Y = out.t, out.Y
         if out.status == INTERRUPTED:
             log.end, log.failure = "interrupted", f"interrupted by the user at t = {t:.6g} s"
@@ -118,9 +123,19 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
             log.sample(t, Y, k)
             break
         if out.status == ci.REACHED_T_STOP:
+            if stop.reached(t):
+                log.end = stop.end
+                log.sample(t, Y, k)
+                break
+            if t < t_end:  # a break of the drive's profile
+                continue
             break
         forward = out.status == ci.EVENT_FORWARD
         J = k if forward else k - 1
+        if stop.reached(t):  # at a joint as it comes to rest there
+            log.end = stop.end
+            log.sample(t, Y, k)
+            break
         if J == N - 1 or J == 0:
             log.end = "subsatellite" if J == N - 1 else "mother"
             log.sample(t, Y, k)
@@ -132,6 +147,11 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         d_old = Y[old] - Y[old - 1]
         sdot_before = float(np.dot(u, d_old) / np.linalg.norm(d_old))
         k_new, sdot_after, status = cross_joint(t, Y, J, forward, sys)
+        if sys.drive == DRIVE_SPEED:
+            # the drive holds the crawler's speed across the joint: the energy the impulse changes
+            # is its work, booked so that the energy balance closes
+            row, col = ACC_DRIVE_WORK
+            Y[2 * M + row, col] += _balance_energy(Y, sys) - _balance_energy(pre, sys)
         if status == STUCK:
             log.end = "failed"
             log.failure = (f"at t = {t:.6g} s the {crossing_name} map left the crawler no speed "
@@ -144,6 +164,36 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         log.sample(t, Y, k)
     log.t_final = float(t)
     return log
+
+
+def _balance_energy(Y: np.ndarray, sys: System) -> float:
+    """The energy of the balance (``SimulationResult.energy_balance``) of one state, J."""
+    M2 = 2 * sys.m.shape[0]
+    if sys.gravity == GRAV_LINEAR:
+        return float(inv.jacobi_linear(Y[:M2], sys.m, sys.n))
+    return float(inv.energy(Y[:M2], sys.m, sys.n, sys.mu, sys.R0))
+
+
+class _DriveStop:
+    """The speed drive's breaks (ramp ends) and stop for the driver; none for other drives."""
+
+    def __init__(self, sys: System):
+        self.breaks = md.breakpoints(sys.drive_par) if sys.drive == DRIVE_SPEED else ()
+        par = sys.drive_par
+        self.t_stop = float(par[cd.PAR_T_STOP]) if sys.drive == DRIVE_SPEED else math.inf
+        self.par = par
+        L = (sys.m.shape[0] - 2) * sys.Lc
+        s_stop = float(par[cd.PAR_S_STOP])
+        self.end = "mother" if s_stop == 0.0 else ("subsatellite" if s_stop == L else "stop")
+        self.tol = 1e-9 * L  # m: a joint event this close to the stop is the stop
+
+    def next_break(self, t: float, t_end: float) -> float:
+        return next((b for b in self.breaks if t < b < t_end), t_end)
+
+    def reached(self, t: float) -> bool:
+        if not math.isfinite(self.t_stop):
+            return False
+        return t >= self.t_stop or abs(float(cd.profile(t, self.par)[0]) - self.par[cd.PAR_S_STOP]) <= self.tol
 
 
 def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, max_residual: float,
@@ -172,6 +222,9 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
     sigma = np.zeros(ts.size)
     res = np.zeros(ts.size)
     diagnose(ts, Ys, ks, sys, tension, sigma, res)
+    force = np.zeros(ts.size)
+    if sys.drive != DRIVE_NONE:
+        drive_forces(ts, Ys, ks, sys, force, np.zeros(ts.size))
     s_arc = np.where(ks > 0, (ks - 1) * sys.Lc + sigma, np.nan)
     m, n, mu, R0 = sys.m, sys.n, sys.mu, sys.R0
     strain = np.zeros(ts.size)
@@ -181,6 +234,6 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
         params=params, S0=S0, t=ts, Y=Ys, k=ks, sigma=sigma, s=s_arc, tension=tension,
         energy=inv.energy(Ys, m, n, mu, R0) + strain,
         angular_momentum=inv.angular_momentum(Ys, m, n, R0),
-        jacobi=inv.jacobi_linear(Ys, m, n) + strain, strain_energy=strain, residual=res, **work,
+        jacobi=inv.jacobi_linear(Ys, m, n) + strain, strain_energy=strain, residual=res, **work, drive_force=force,
         is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE),
         end=log.end, t_final=log.t_final, max_residual=float(max_residual), stats=stats)

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..core import integrator as ci
 from ..core.dynamics import crawler_sigma, residual
+from . import drive
 from . import options as opt
 from .initial import check_s0, starting_string, straight_state
 from .params import MAST, TetherParams, _check_positive
@@ -77,7 +78,7 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     run = _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_steps,
                     max_output_bytes, initial)
     wall0 = time.perf_counter()
-    sys = build_system(params, with_crawler=run["k"] > 0)
+    sys = build_system(params, with_crawler=run["k"] > 0, S0=run["S0"])
     ctl = control(sys, params, run["rtol"], run["atol"], run["max_step"], run["proj_tol"])
     stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"])
     Y0 = with_accumulators(run["Y"], sys)
@@ -157,8 +158,14 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
         joined = None
         if k > 0:
             S0 = float((k - 1) * params.string_length + crawler_sigma(Y[: N + 1], k, build_system(params)))
+        drive.check_run(params, S0)
+        if k > 0:
+            drive.check_initial_speed(params, S0, Y, k)
     else:
+        drive.check_run(params, S0)
         Y = straight_state(params, S0)
+        if S0 is not None:
+            Y = drive.start_moving(params, Y, drive.initial_speed(params, drive.parameters(params, S0)))
         k, joined = (0, None) if S0 is None else starting_string(params, S0, Y)
     return {"S0": S0, "t_end": t_end, "rtol": rtol, "atol": atol, "proj_tol": proj_tol,
             "max_step": max_step, "max_steps": int(max_steps), "grid": output_grid(t_end, dt_out),

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import system as cs
+from .drive import parameters as drive_parameters
 from .params import TetherParams
 
 #: option field -> {choice: kernel code}
@@ -15,10 +16,11 @@ CODES = {
     "gravity": {"exact": cs.GRAV_EXACT, "linear": cs.GRAV_LINEAR},
     "crossing": {"elastic": cs.CROSS_ELASTIC, "plastic": cs.CROSS_PLASTIC, "paper": cs.CROSS_PAPER},
     "tether": {"rigid": cs.TETHER_RIGID, "elastic": cs.TETHER_ELASTIC},
+    "drive": {"none": cs.DRIVE_NONE, "speed": cs.DRIVE_SPEED, "force": cs.DRIVE_FORCE},
 }
 
 
-def build_system(params: TetherParams, with_crawler: bool = True) -> cs.System:
+def build_system(params: TetherParams, with_crawler: bool = True, S0: float | None = None) -> cs.System:
     """The kernels' view of ``params``.
 
     Parameters
@@ -27,6 +29,9 @@ def build_system(params: TetherParams, with_crawler: bool = True) -> cs.System:
     with_crawler : bool
         False: the crawler's slot has mass 0 (a run without a crawler); its inverse mass stays
         finite, and no constraint or force ever touches it.
+    S0 : float or None
+        The crawler's arc length from the mother at t = 0, m: where a speed drive's profile
+        starts (None: the profile is undefined, NaN, and a speed-driven run fails at once).
 
     Returns
     -------
@@ -48,9 +53,16 @@ def build_system(params: TetherParams, with_crawler: bool = True) -> cs.System:
         mu_j = mt[:-1] * mt[1:] / (mt[:-1] + mt[1:])  # reduced mass of each string's two particles
         c_damp = 2.0 * params.zeta * np.sqrt(k_axial * mu_j)
         n_acc = cs.ACC_ROWS
+    drive = CODES["drive"][params.drive]
+    if drive != cs.DRIVE_NONE:
+        # the two-row border's column and Schur work (speed), the friction pair's right-hand side
+        # (force); lam gets the drive and friction forces; the accumulators carry the clock
+        ws = np.zeros((7, ws.shape[1]))
+        lam = np.zeros(params.n_particles + 2)
+        n_acc = cs.ACC_ROWS
     return cs.System(
         m=m, minv=minv, Lc=float(params.string_length), n=float(params.mean_motion),
         mu=float(params.mu), R0=float(params.orbit_radius),
         gravity=CODES["gravity"][params.gravity], crossing=CODES["crossing"][params.crossing],
         tether=CODES["tether"][params.tether], k_axial=float(k_axial), c_damp=c_damp,
-        n_acc=n_acc, ws=ws, lam=lam)
+        n_acc=n_acc, ws=ws, lam=lam, drive=drive, drive_par=drive_parameters(params, S0))

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.system import GRAV_EXACT, System
+from ..core import drive as cdp  # the layout of System.drive_par only
+from ..core.system import DRIVE_SPEED, GRAV_EXACT, System
 
 
 def constraints(q: np.ndarray, N: int, k: int, Lc: float) -> np.ndarray:
@@ -115,6 +116,93 @@ def accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
         acc[N] = 0.0
         lam = np.append(lam, 0.0)
     return acc, lam
+
+
+def prescribed(t: float, par: np.ndarray) -> tuple[float, float, float]:
+    """The speed drive's s_p (m), speed (m/s), acceleration (m/s^2) at t, written independently of
+    ``tetherlib.core.drive.profile``: s_p = S0 + V [R(t) - R(t - t_down)], R the integral of the
+    ramp shape r(x) = (1 - cos pi x) / 2 on 0 <= x < 1 (0 before, 1 after), x = time / ramp."""
+    S0, V, T = par[cdp.PAR_S0], par[cdp.PAR_SPEED], par[cdp.PAR_RAMP]
+    t_down = par[cdp.PAR_T_DOWN]
+
+    def shape(tau):  # (R, r, r') at tau
+        if tau <= 0.0:
+            return 0.0, 0.0, 0.0
+        if T == 0.0 or tau >= T:
+            return tau - 0.5 * T, 1.0, 0.0
+        x = np.pi * tau / T
+        return 0.5 * tau - T / (2.0 * np.pi) * np.sin(x), 0.5 * (1.0 - np.cos(x)), 0.5 * np.pi / T * np.sin(x)
+
+    a, b = shape(t), shape(t - t_down) if np.isfinite(t_down) else (0.0, 0.0, 0.0)
+    return S0 + V * (a[0] - b[0]), V * (a[1] - b[1]), V * (a[2] - b[2])
+
+
+def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, t: float = 0.0,
+                         max_iter: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """Accelerations (M, 2) and (string, crawler) multipliers plus the drive and friction forces
+    along the string (N,) + 2, from the dense KKT system with the crawler on string k > 0 driven.
+
+    Speed drive: the constraint chi = w . d - u_p(t) |d|^2 is one more row; its Jacobian by
+    central differences (exact: chi is quadratic in q), gamma = -(chi_qq[qdot, qdot]
+    + 2 chi_qt qdot + chi_tt) with chi_qt qdot = -u_p' (|d|^2)_q qdot and chi_tt = -u_p'' |d|^2.
+    Force drive: the thrust, viscous and Coulomb friction as a tangential pair of applied forces,
+    the Coulomb force found by fixed-point iteration on the crawler's normal force.
+    """
+    M = pos.shape[0]
+    N = M - 1
+    Lc = sys.Lc
+    m = 1.0 / sys.minv
+    par = sys.drive_par
+    q, qd = pos.ravel(), vel.ravel()
+    d = pos[k] - pos[k - 1]
+    ell = float(np.hypot(*d))
+    e = d / ell
+    u = float(np.dot(pos[N] - pos[k - 1], d) / ell ** 2)
+    sdot = float(np.dot(vel[N] - (1.0 - u) * vel[k - 1] - u * vel[k], e))
+    Pq = constraint_jacobian(q, N, k, Lc)
+    g = gamma(q, qd, N, k, Lc)
+    Q0 = applied_forces(pos, vel, m, sys)
+    speed = sys.drive == DRIVE_SPEED
+    if speed:
+        s_p, v_p, a_p = prescribed(t, par)
+        u_p, du, ddu = (s_p - (k - 1) * Lc) / Lc, v_p / Lc, a_p / Lc
+
+        def chi(x, up):
+            p = x.reshape(M, 2)
+            dd = p[k] - p[k - 1]
+            return np.dot(p[N] - p[k - 1], dd) - up * np.dot(dd, dd)
+
+        h = Lc
+        row = np.array([(chi(q + h * ei, u_p) - chi(q - h * ei, u_p)) / (2.0 * h) for ei in np.eye(q.size)])
+        eps = Lc / max(np.max(np.abs(qd)), 1e-300)
+        chi_qq = (chi(q + eps * qd, u_p) - 2.0 * chi(q, u_p) + chi(q - eps * qd, u_p)) / eps ** 2
+        B = -chi(q, 1.0) + chi(q, 0.0)  # |d|^2
+        B_q = (-(chi(q + eps * qd, 1.0) - chi(q + eps * qd, 0.0)) + (chi(q - eps * qd, 1.0) - chi(q - eps * qd, 0.0))) / (2.0 * eps)
+        Pq = np.vstack([Pq, row])
+        g = np.append(g, -chi_qq + 2.0 * du * B_q + ddu * B)
+    nq, nc = q.size, Pq.shape[0]
+    kkt = np.zeros((nq + nc, nq + nc))
+    kkt[:nq, :nq] = np.diag(np.repeat(m, 2))
+    kkt[:nq, nq:] = -Pq.T
+    kkt[nq:, :nq] = Pq
+    thrust = 0.0 if speed else par[cdp.PAR_THRUST]
+    visc = 0.0 if speed else -par[cdp.PAR_VISCOUS] * sdot
+    f_c = 0.0
+    for _ in range(max_iter):
+        Q = Q0.copy()
+        f = thrust + visc + f_c
+        Q[N] += f * e
+        Q[k - 1] -= (1.0 - u) * f * e
+        Q[k] -= u * f * e
+        sol = np.linalg.solve(kkt, np.concatenate([Q.ravel(), g]))
+        lam = sol[nq:]
+        f_new = 0.0 if speed else -par[cdp.PAR_MU] * abs(lam[N - 1]) * ell * np.tanh(sdot / par[cdp.PAR_CREEP])
+        if abs(f_new - f_c) <= 1e-15 * max(abs(f_new), 1e-300):
+            f_c = f_new
+            break
+        f_c = f_new
+    force = lam[N] * float(np.dot(Pq[-1].reshape(M, 2)[N], e)) if speed else thrust
+    return sol[:nq].reshape(M, 2), np.concatenate([lam[:N], [force, visc + f_c]])
 
 
 def dense_rhs(sys: System, k: int):
