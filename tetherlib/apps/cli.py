@@ -36,6 +36,10 @@ PARAM_FLAGS = {
     "m_mother": ("--m-mother", "mother satellite mass, kg"),
     "m_sub": ("--m-sub", "subsatellite mass, kg"),
     "m_crawler": ("--m-crawler", "crawler mass, kg"),
+    "tether": ("--tether", "tether model"),
+    "axial_stiffness": ("--axial-stiffness", "elastic tether: axial stiffness EA, N (default 5e4 when elastic)"),
+    "damping_ratio": ("--damping-ratio", "elastic tether: damping ratio of each string's axial mode "
+                      "(default 0.02 when elastic)"),
     "drive_speed": ("--drive-speed", "speed drive: the crawler's speed along the tether, m/s (> 0 toward "
                     "the subsatellite, 0 holds it)"),
     "drive_ramp": ("--drive-ramp", "speed drive: duration of the (1 - cos) speed ramps, s"),

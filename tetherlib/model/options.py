@@ -66,6 +66,31 @@ DAMPING_RATIO = 0.02
 #: friction falls smoothly to zero, so a crawler that would stick creeps at about this speed
 FRICTION_CREEP_SPEED = 1e-3
 
+# -- integrators -----------------------------------------------------------------------------
+#: integrator -> meaning
+METHODS = {
+    "dop853": "adaptive Dormand-Prince 8(5,3) with dense output, events and projection (rtol, atol)",
+    "verlet": "fixed-step Störmer-Verlet with RATTLE in the non-rotating frame (elastic tether only)",
+}
+
+
+def default_method(tether: str) -> str:
+    """The integrator a tether model runs with by default (``docs/model.md``, integration)."""
+    return "verlet" if tether == "elastic" else "dop853"
+
+
+def check_method(params, method: str | None) -> str:
+    """The integrator for ``params`` (None: its default); ValueError for one that does not apply."""
+    if method is None:
+        return default_method(params.tether)
+    if method not in METHODS:
+        raise ValueError(f"method={method!r} is not allowed; choose one of {', '.join(map(repr, METHODS))}")
+    if method == "verlet" and params.tether != "elastic":
+        raise ValueError("method='verlet' integrates the elastic tether only; the rigid one has "
+                         "constraints on every string: use method='dop853'")
+    return method
+
+
 # -- run settings: the defaults of ``simulate`` (and of everything that runs it) ---------------
 T_END = 20000.0  #: s, when a run stops if the crawler has not reached an end body
 DT_OUT = 10.0  #: s, spacing of the uniform output grid

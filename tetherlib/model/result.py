@@ -353,6 +353,9 @@ class SimulationError(RuntimeError):
         super().__init__(message)
         self.result = result
 
+    def __reduce__(self):  # picklable across processes (sweep workers), result included
+        return type(self), (str(self), self.result)
+
 
 class SimulationInterrupted(KeyboardInterrupt):
     """A run stopped by Ctrl-C (SIGINT). ``.result`` holds everything computed up to then."""
@@ -360,3 +363,6 @@ class SimulationInterrupted(KeyboardInterrupt):
     def __init__(self, message: str, result: SimulationResult | None):
         super().__init__(message)
         self.result = result
+
+    def __reduce__(self):
+        return type(self), (str(self), self.result)

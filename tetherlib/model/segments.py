@@ -17,7 +17,7 @@ import numpy as np
 from ..core import drive as cd
 from ..core import integrator as ci
 from ..core.crossing import STUCK, cross_joint
-from ..core.dynamics import diagnose, drive_forces
+from ..core.dynamics import crawler_sigma, diagnose, drive_forces
 from ..core.geometry import bend_angle, joint_geometry
 from ..core.system import ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRICTION, DRIVE_NONE, DRIVE_SPEED, GRAV_LINEAR, System
 from . import drive as md
@@ -55,6 +55,7 @@ class RunLog:
     end: str = "t_end"
     t_final: float = 0.0
     failure: str | None = None
+    stuck: dict | None = None  #: where and why the crawler is stuck (end "stuck")
 
     def sample(self, t: float, Y: np.ndarray, k: int) -> None:
         self.t.append(t)
@@ -96,8 +97,9 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
     Returns
     -------
     RunLog
-        ``end`` is ``mother``, ``subsatellite``, ``t_end``, ``stuck`` (the crossing map left
-        the crawler no speed past a joint: it stays there), ``stop`` (a speed-driven crawler at
+        ``end`` is ``mother``, ``subsatellite``, ``t_end``, ``stuck`` (the crawler cannot pass a
+        joint: the crossing map leaves it no speed past it, or it re-crosses it at once, caught in
+        a fold of the tether; the run ends there, ``stuck`` says where and why), ``stop`` (a speed-driven crawler at
         its stop position), ``interrupted`` or ``failed``.
     """
     N = sys.m.shape[0] - 1
@@ -115,6 +117,13 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         t, Y = out.t, out.Y
         if out.status == INTERRUPTED:
             log.end, log.failure = "interrupted", f"interrupted by the user at t = {t:.6g} s"
+            log.sample(t, Y, k)
+            break
+        if out.status == ci.FAIL_ZENO:
+            # it re-crosses the joint it just crossed at once: caught in a fold of the tether
+            J = k - 1 if crawler_sigma(Y[:M], k, sys) < 0.5 * sys.Lc else k
+            log.end = "stuck"
+            log.stuck = _stuck_record(Y, J, k, sys, "it re-crosses the joint at once: caught in a fold")
             log.sample(t, Y, k)
             break
         if out.status < 0:
@@ -153,17 +162,27 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
             row, col = ACC_DRIVE_WORK
             Y[2 * M + row, col] += _balance_energy(Y, sys) - _balance_energy(pre, sys)
         if status == STUCK:
-            log.end = "failed"
-            log.failure = (f"at t = {t:.6g} s the {crossing_name} map left the crawler no speed "
-                           f"past joint {J} (sdot after = {sdot_after:.3e} m/s)")
-            k = k_new
-            log.sample(t, Y, k)
+            log.end = "stuck"
+            log.stuck = _stuck_record(pre, J, k, sys, (
+                f"the {crossing_name} map leaves it moving {'back' if forward else 'forward'} at "
+                f"{abs(sdot_after):.3g} m/s along the next string: it cannot pass the joint"))
+            log.sample(t, pre, k)
             break
         k = k_new
         log.crossings.append(crossing_record(t, J, forward, pre, Y, sys, bend, sdot_before, sdot_after))
         log.sample(t, Y, k)
     log.t_final = float(t)
     return log
+
+
+def _stuck_record(Y: np.ndarray, J: int, k: int, sys: System, reason: str) -> dict:
+    """Where the crawler is stuck: joint J, the bend of the tether there (deg), and why."""
+    M = sys.m.shape[0]
+    N = M - 1
+    bend = None  # at an end body there is no bend
+    if 0 < J < N - 1:
+        bend = round(math.degrees(bend_angle(Y[:M], J, J + 1)), 6)
+    return {"joint": int(J), "string": int(k), "bend_deg": bend, "reason": reason}
 
 
 def _balance_energy(Y: np.ndarray, sys: System) -> float:
@@ -236,4 +255,5 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
         angular_momentum=inv.angular_momentum(Ys, m, n, R0),
         jacobi=inv.jacobi_linear(Ys, m, n) + strain, strain_energy=strain, residual=res, **work, drive_force=force,
         is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE),
-        end=log.end, t_final=log.t_final, max_residual=float(max_residual), stats=stats)
+        end=log.end, t_final=log.t_final, max_residual=float(max_residual),
+        stats=stats if log.stuck is None else dict(stats, stuck=log.stuck))

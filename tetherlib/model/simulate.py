@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from ..core import integrator as ci
+from ..core import verlet
 from ..core.dynamics import crawler_sigma, residual
 from . import drive
 from . import options as opt
@@ -25,9 +26,9 @@ MAX_OUTPUT_BYTES = 2 * 2**30
 def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float = opt.T_END,
              dt_out: float = opt.DT_OUT, *, rtol: float = opt.RTOL, atol: float = opt.ATOL,
              max_step: float | None = None, proj_tol: float = opt.PROJ_TOL,
-             max_steps: int = opt.MAX_STEPS, progress: bool = False,
+             max_steps: int | None = None, progress: bool = False,
              initial: tuple[np.ndarray, int] | None = None,
-             max_output_bytes: float = MAX_OUTPUT_BYTES) -> SimulationResult:
+             max_output_bytes: float = MAX_OUTPUT_BYTES, method: str | None = None) -> SimulationResult:
     """Simulate the tether and crawler from the straight equilibrium (``docs/model.md``).
 
     Parameters
@@ -48,8 +49,10 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         Largest step, s (default: no limit beyond t_end).
     proj_tol : float
         Constraint residual (m) above which the state is projected back after a step.
-    max_steps : int
-        Step budget; when it runs out the run fails (with its partial result kept).
+    max_steps : int or None
+        Step budget; when it runs out the run fails (with its partial result kept). None:
+        ``options.MAX_STEPS`` for DOP853; for Verlet 1.5 times the steps of length h t_end needs
+        (joint crossings split steps).
     progress : bool
         Show a tqdm progress bar over simulated time.
     initial : (Y0, k0) or None
@@ -58,6 +61,10 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         crawler). It must satisfy the constraints to 1e-8 m; S0 must then be None.
     max_output_bytes : float
         Refuse a run whose output arrays would take more memory than this, bytes (default 2 GiB).
+    method : {"dop853", "verlet"} or None
+        Integrator (``options.METHODS``): adaptive DOP853 (rtol, atol), or for the elastic
+        tether fixed-step Störmer-Verlet/RATTLE (step ``verlet.STEP_FRACTION / omega_max`` or
+        ``max_step`` if smaller; rtol and atol unused). None: ``options.default_method``.
 
     Returns
     -------
@@ -80,7 +87,9 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     wall0 = time.perf_counter()
     sys = build_system(params, with_crawler=run["k"] > 0, S0=run["S0"])
     ctl = control(sys, params, run["rtol"], run["atol"], run["max_step"], run["proj_tol"])
-    stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"])
+    method = opt.check_method(params, method)
+    stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"], method,
+                                  budget_is_default=max_steps is None)
     Y0 = with_accumulators(run["Y"], sys)
     with _SigintFlag() as flag:
         stepper.interrupted = flag
@@ -123,7 +132,10 @@ def output_grid(t_end: float, dt_out: float) -> np.ndarray:
 
 def output_bytes(n_particles: int, t_end: float, dt_out: float) -> float:
     """Memory (bytes) the output arrays of a run take at least, for the size check."""
-    samples = math.floor(t_end / dt_out) + 2.0
+    ratio = t_end / dt_out
+    if not math.isfinite(ratio) or ratio > 1e15:  # more samples than any memory holds
+        return math.inf
+    samples = math.floor(ratio) + 2.0
     M = n_particles + 1
     # states (2M x 2), tensions (N-1) and ~8 per-sample scalars, twice: collected, then ordered
     return 2.0 * samples * 8.0 * (4 * M + (n_particles - 1) + 8)
@@ -141,7 +153,9 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
     atol = _check_positive("atol", atol)
     proj_tol = _check_positive("proj_tol", proj_tol)
     max_step = t_end if max_step is None else _check_positive("max_step", max_step)
-    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+    if max_steps is None:
+        max_steps = opt.MAX_STEPS
+    elif isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
         raise ValueError(f"max_steps={max_steps!r} must be an integer >= 1")
     if rtol < 1e-14:
         raise ValueError(f"rtol={rtol!r} is below what double precision can deliver; use >= 1e-14")
@@ -227,12 +241,17 @@ class _CompiledIntegrator:
     chunks; chunking changes no number (the integrator restarts from the same state and step).
     """
 
-    def __init__(self, sys, ctl, grid, max_steps, progress):
+    def __init__(self, sys, ctl, grid, max_steps, progress, method="dop853", budget_is_default=False):
         M = sys.minv.shape[0]
+        self.method = method
         self.sys, self.ctl, self.grid, self.max_steps = sys, ctl, grid, max_steps
         self.out_Y = np.zeros((grid.size, 2 * M + sys.n_acc, 2))
         self.grid_k = np.zeros(grid.size, dtype=np.int64)
         self.i_out, self.h = 0, 0.0
+        if method == "verlet":
+            self.h = min(ctl.max_step, verlet.STEP_FRACTION / verlet.omega_max(sys))
+            if budget_is_default:
+                self.max_steps = int(1.5 * grid[-1] / self.h) + 10_000  # joints split steps
         self.chunk = max(200, int(2_000_000 // M))
         self.stats = {"steps": 0, "rhs_evaluations": 0, "projections": 0, "segments": 0}
         self.max_residual = 0.0
@@ -247,8 +266,12 @@ class _CompiledIntegrator:
         self.max_residual = max(self.max_residual, residual(Y, k, self.sys))
         while True:
             left = self.max_steps - self.stats["steps"]
-            seg = ci.integrate_segment(t, Y, t_stop, self.h, k, self.sys, self.ctl,
-                                       min(self.chunk, left), self.grid, self.out_Y, self.i_out)
+            if self.method == "verlet":
+                seg = verlet.integrate_segment(t, Y, t_stop, self.h, k, self.sys, min(self.chunk, left),
+                                               self.grid, self.out_Y, self.i_out)
+            else:
+                seg = ci.integrate_segment(t, Y, t_stop, self.h, k, self.sys, self.ctl,
+                                           min(self.chunk, left), self.grid, self.out_Y, self.i_out)
             self.grid_k[self.i_out:seg.i_out] = k
             self.i_out, self.h = seg.i_out, seg.h
             self.stats["steps"] += seg.n_steps

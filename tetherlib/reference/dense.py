@@ -215,3 +215,47 @@ def dense_rhs(sys: System, k: int):
         return np.concatenate([Y[M:].ravel(), acc.ravel()])
 
     return f
+
+
+def elastic_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
+                          EA: float, zeta: float) -> tuple[np.ndarray, np.ndarray]:
+    """Accelerations (M, 2) and string tensions (N-1,) of the elastic tether, from a dense KKT solve.
+
+    Written apart from ``tetherlib.core.elastic``: each string's tension from its definition,
+    T = max(0, EA/Lc (l - Lc) + c dl/dt) while l > Lc (0 while slack), with c = 2 zeta sqrt(EA/Lc mu)
+    and mu the reduced mass of the string's two particles; the strings' pulls added to Q; the
+    crawler on the chord of string k (k > 0) as the one constraint row of Eq. 11 (the crawler row
+    of ``constraints``, its Jacobian and gamma by the same exact central differences).
+    """
+    M = pos.shape[0]
+    N = M - 1
+    Lc = sys.Lc
+    m = 1.0 / sys.minv
+    Q = applied_forces(pos, vel, m, sys)
+    if k == 0:
+        Q[N] = 0.0
+    T = np.zeros(N - 1)
+    for j in range(1, N):
+        d = pos[j] - pos[j - 1]
+        ell = float(np.hypot(d[0], d[1]))
+        if ell <= Lc:
+            continue
+        rate = float(np.dot(d, vel[j] - vel[j - 1])) / ell
+        mu = m[j - 1] * m[j] / (m[j - 1] + m[j])
+        T[j - 1] = max(0.0, EA / Lc * (ell - Lc) + 2.0 * zeta * np.sqrt(EA / Lc * mu) * rate)
+        Q[j - 1] += T[j - 1] * d / ell
+        Q[j] -= T[j - 1] * d / ell
+    if k == 0:
+        acc = Q / m[:, None]
+        acc[N] = 0.0
+        return acc, T
+    q, qd = pos.ravel(), vel.ravel()
+    row = constraint_jacobian(q, N, k, Lc)[-1:]  # the crawler row only
+    g = gamma(q, qd, N, k, Lc)[-1:]
+    nq = q.size
+    kkt = np.zeros((nq + 1, nq + 1))
+    kkt[:nq, :nq] = np.diag(np.repeat(m, 2))
+    kkt[:nq, nq:] = -row.T
+    kkt[nq:, :nq] = row
+    sol = np.linalg.solve(kkt, np.concatenate([Q.ravel(), g]))
+    return sol[:nq].reshape(M, 2), T
