@@ -19,9 +19,10 @@ import os
 import sys
 
 FULL = {"ns": [6, 11, 21, 51, 101, 201, 501, 1001], "dense_max": 201, "t_short": 1000.0,
-        "t_end": 20000.0, "n_big": 1001, "t_big": 1000.0, "t_start": 400.0}
+        "t_end": 20000.0, "n_big": 1001, "t_big": 1000.0, "t_start": 400.0,
+        "EAs": [1e4, 5e4, 2e5, 1e6], "t_ea": 500.0}
 QUICK = {"ns": [6, 11], "dense_max": 11, "t_short": 20.0, "t_end": 60.0, "n_big": 21,
-         "t_big": 20.0, "t_start": 20.0}
+         "t_big": 20.0, "t_start": 20.0, "EAs": [1e4, 5e4], "t_ea": 5.0}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None = None,
             fresh: bool = True) -> dict:
     """Every measurement of the benchmark, as one dict (what ``--json`` prints)."""
-    from .costs import memory_cost, production_run, rhs_costs, scipy_run, startup_costs
+    from .costs import elastic_costs, memory_cost, production_run, rhs_costs, scipy_run, startup_costs
 
     cfg = QUICK if quick else FULL
     reps = reps or (1 if quick else 3)
@@ -70,6 +71,7 @@ def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None
     out["dense_vs_production_crossing_dt_s"] = max(
         [abs(a - b) for a, b in zip(prod["crossing_times"][:n_common], dns["crossing_times"][:n_common])],
         default=0.0)
+    out["elastic"] = elastic_costs(cfg, reps)
     out["startup"] = startup_costs(cfg, reps, fresh and not quick)
     out["memory"] = memory_cost(nb, tb)
     out["machine"]["load_avg_end"] = os.getloadavg()
@@ -117,7 +119,45 @@ def targets(m: dict) -> list[dict]:
         t("import tetherlib < 1 s", st["import_s"]["median"], 1.0),
         t("energy drift < 1e-6 and residual < 1e-6 m in every run",
           all(r["accurate"] for r in runs.values()), True, ratio=True),
+        *_elastic_targets(m, t),
     ]
+
+
+def _elastic_targets(m: dict, t) -> list[dict]:
+    el = m.get("elastic")
+    if not el:
+        return []
+    run = el["runs"]["elastic_EA5e4_N101_S600_end"]
+    row = t("elastic tether (EA = 5e4 N) N=101 S0=600 full run < 60 s", run["wall_s"]["median"], 60.0,
+            needs=("t_end",))
+    if row["met"] is not None and run["end"] not in ("mother", "subsatellite", "stuck"):
+        row.update(met=None, note=f"not measured: the run ended at {run['end']} t={run['t_final']:g} s")
+    return [row]
+
+
+def _elastic_lines(m: dict, markdown: bool = False) -> list[str]:
+    """The elastic tether's rows: right-hand side against the rigid one, whole runs, cost against EA."""
+    el = m.get("elastic")
+    if not el:
+        return []
+    bar = "|" if markdown else " |"
+    lines = ["", "elastic tether (default integrator: Verlet, h = 0.5 / omega_max):"]
+    if markdown:
+        lines += ["", "| N | rigid us/RHS | elastic us/RHS | elastic / rigid |", "|---:|---:|---:|---:|"]
+    for r in el["rhs"]:
+        lines.append(f"{'| ' if markdown else '  '}{r['N']}{bar} {r['rigid_s']['median'] * 1e6:.3g}{bar} "
+                     f"{r['elastic_s']['median'] * 1e6:.3g}{bar} {r['ratio_elastic_over_rigid']:.2f}x" + (" |" if markdown else ""))
+    if markdown:
+        lines += ["", "| run | wall s | end | steps | energy drift |", "|---|---:|---|---:|---:|"]
+    for name, r in el["runs"].items():
+        lines.append(f"{'| ' if markdown else '  '}{name}{bar} {r['wall_s']['median']:.4g}{bar} {r['end']} at "
+                     f"{r['t_final']:.1f} s{bar} {r['steps']}{bar} {r['energy_drift']:.1e}" + (" |" if markdown else ""))
+    if markdown:
+        lines += ["", f"| EA (N), N=101 S0=650 to {m['config']['t_ea']:g} s | wall s | steps |", "|---:|---:|---:|"]
+    for r in el["vs_EA"]:
+        lines.append(f"{'| ' if markdown else '  EA '}{r['EA']:.0e}{bar} {r['wall_s']:.3g}{bar} {r['steps']}"
+                     + (" |" if markdown else ""))
+    return lines
 
 
 def _flag(t: dict, yes: str = "MET", no: str = "NOT MET") -> str:
@@ -158,7 +198,7 @@ def report(m: dict) -> str:
               f"one-time compile (empty NUMBA_CACHE_DIR): {_fmt(st['fresh_compile_s'])} s",
               f"peak memory N={mem['N']} to {mem['t_end']:g} s: {mem['peak_rss_mb']:.0f} MB process peak (ru_maxrss; "
               f"{mem['rss_before_mb']:.0f} MB before the run), {mem['traced_peak_mb']:.1f} MB traced by tracemalloc during it",
-              "", "targets:"]
+              *_elastic_lines(m), "", "targets:"]
     for t in m["targets"]:
         v = t["value"]
         shown = t.get("note") or (f"{v:.4g}" if isinstance(v, float) else str(v))
@@ -215,7 +255,7 @@ def markdown(m: dict) -> str:
                 f"{m['ratio_dense_over_production_run']:.0f}x. `import tetherlib` {ms(st['import_s'], 1.0)} s; "
                 f"second process (warm cache) start-up {ms(st['warm_startup_s'], 1.0)} s; one-time compile "
                 f"(empty cache) {ms(st['fresh_compile_s'], 1.0)} s; peak memory N={mem['N']} "
-                f"{mem['peak_rss_mb']:.0f} MB (process ru_maxrss).", "",
+                f"{mem['peak_rss_mb']:.0f} MB (process ru_maxrss).", *_elastic_lines(m, markdown=True), "",
             "| target | measured | met |", "|---|---:|---|"]
     for t in m["targets"]:
         v = t["value"]

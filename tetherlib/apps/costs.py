@@ -19,6 +19,7 @@ from numba import njit
 
 from ..core.dynamics import rhs
 from ..model.params import MAST
+from ..model.result import SimulationError
 from ..model.simulate import simulate
 from ..model.system import build_system
 from ..reference import dense
@@ -122,18 +123,63 @@ def _run_summary(walls, end, t_final, crossings, nfev, drift, res) -> dict:
             "accurate": bool(drift < ENERGY_BOUND and res < RESIDUAL_BOUND)}
 
 
-def production_run(N: int, S0: float, t_end: float, reps: int) -> dict:
-    """Whole ``simulate`` run (warm cache), median of ``reps``."""
-    p = _params(N)
+def production_run(N: int, S0: float, t_end: float, reps: int, params=None) -> dict:
+    """Whole ``simulate`` run (warm cache), median of ``reps``; ``params`` replaces Table 1 with N."""
+    p = _params(N) if params is None else params
     walls = []
     for _ in range(reps):
         t0 = time.perf_counter()
-        r = simulate(p, S0, t_end=t_end)
+        try:
+            r = simulate(p, S0, t_end=t_end)
+        except SimulationError as err:  # measured all the same: the row says how it ended
+            r = err.result
         walls.append(time.perf_counter() - t0)
     res = max(r.max_residual, float(r.residual.max()))
     out = _run_summary(walls, r.end, r.t_final, r.n_crossings, r.stats["rhs_evaluations"],
                        r.energy_drift, res)
     out["crossing_times"] = [float(x) for x in r.crossings["t"]]
+    out["steps"] = int(r.stats["steps"])
+    return out
+
+
+def elastic_costs(cfg: dict, reps: int) -> dict:
+    """The elastic tether: right-hand side against the rigid one, whole runs, cost against EA.
+
+    ``rhs``: seconds per right-hand side of each tether model at N = 101 and ``n_big`` (the
+    state of ``_state``, its strings stretched by 1e-6 so that they pull); ``runs``: N = 101,
+    S0 = 600 m to the end at EA = 5e4 N, and N = ``n_big`` to ``t_big``, with the default
+    integrator (Verlet); ``vs_EA``: N = 101, S0 = 650 m to ``t_ea`` s (strings still taut) for
+    each EA of ``cfg["EAs"]``: wall time and steps (the step is 0.5 / omega_max, omega_max ~ sqrt(EA)).
+    """
+    out = {"rhs": [], "runs": {}, "vs_EA": []}
+    for N in sorted({101, cfg["n_big"]} & set(cfg["ns"]) | {101}):
+        row = {"N": N}
+        for tether in ("rigid", "elastic"):
+            p, Y, k = _state(N)
+            if tether == "elastic":
+                p = p.with_(tether="elastic")
+                Y[:N] *= 1.0 + 1e-6
+            sys = build_system(p)
+            Z = np.concatenate([Y, np.zeros((sys.n_acc, 2))])
+            F = np.empty_like(Z)
+            _rhs_loop(Z, F, k, sys, 10)
+            t0 = time.perf_counter()
+            _rhs_loop(Z, F, k, sys, 100)
+            calls = max(100, int(0.1 / max((time.perf_counter() - t0) / 100, 1e-9)))
+            row[tether + "_s"] = _stats([_timed(lambda: _rhs_loop(Z, F, k, sys, calls)) / calls
+                                         for _ in range(reps)])
+        row["ratio_elastic_over_rigid"] = row["elastic_s"]["median"] / row["rigid_s"]["median"]
+        out["rhs"].append(row)
+    el = MAST.with_(tether="elastic", axial_stiffness=5e4)
+    production_run(101, 650.0, 1.0, 1, params=el)  # load or compile the Verlet kernels first
+    out["runs"]["elastic_EA5e4_N101_S600_end"] = production_run(101, 600.0, cfg["t_end"], 1, params=el)
+    nb = cfg["n_big"]
+    out["runs"][f"elastic_EA5e4_N{nb}_S650_t{cfg['t_big']:g}"] = production_run(
+        nb, 650.0, cfg["t_big"], 1, params=el.with_(n_particles=nb))
+    for EA in cfg["EAs"]:
+        r = production_run(101, 650.0, cfg["t_ea"], 1, params=el.with_(axial_stiffness=float(EA)))
+        out["vs_EA"].append({"EA": float(EA), "wall_s": r["wall_s"]["median"], "steps": r["steps"],
+                             "energy_drift": r["energy_drift"], "end": r["end"], "t_final": r["t_final"]})
     return out
 
 
