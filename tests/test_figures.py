@@ -1,7 +1,7 @@
 """Figures draw exactly the data of the result, state their x stretch, and are written to disk.
 
 The notebooks' images are not compared by nbval, so the drawn data is checked here against the
-result arrays, on short runs.
+result arrays, on short runs. Legibility and colours: tests/test_views_style.py.
 """
 import matplotlib
 
@@ -12,8 +12,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import tetherlib as tl  # noqa: E402
+import tetherlib.views as tv  # noqa: E402
 from tetherlib.analysis import paper as cmp  # noqa: E402
-from tetherlib.views import figures as tf  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +36,8 @@ def _by_gid(fig, gid):
 
 def test_stroboscopic_draws_every_particle_at_evenly_spaced_times(short):
     n_frames = 5
-    fig = tf.stroboscopic(short, n_frames=n_frames, stretch=50.0)
-    idx = tf.snapshot_indices(short, n_frames)
+    fig = tv.stroboscopic(short, n_frames=n_frames, stretch=50.0)
+    idx = tv.snapshot_indices(short, n_frames)
     targets = np.linspace(0.0, short.t_final, n_frames)
     assert np.all(np.abs(short.t[idx] - targets) <= 20.0 + 1e-9)
     assert idx[-1] == short.t.size - 1
@@ -46,8 +46,10 @@ def test_stroboscopic_draws_every_particle_at_evenly_spaced_times(short):
         line = _by_gid(fig, f"tether-{i}")
         np.testing.assert_array_equal(line.get_xdata(), short.orbiting[i, :N, 0])
         np.testing.assert_array_equal(line.get_ydata(), short.orbiting[i, :N, 1])
-        mark = _by_gid(fig, f"crawler-{i}")
-        np.testing.assert_array_equal(np.ravel(mark.get_xydata()), short.orbiting[i, N])
+        np.testing.assert_array_equal(np.ravel(_by_gid(fig, f"crawler-{i}").get_xydata()), short.orbiting[i, N])
+        np.testing.assert_array_equal(np.ravel(_by_gid(fig, f"mother-{i}").get_xydata()), short.orbiting[i, 0])
+        np.testing.assert_array_equal(np.ravel(_by_gid(fig, f"subsatellite-{i}").get_xydata()),
+                                      short.orbiting[i, N - 1])
     ax = fig.axes[0]
     assert "×50" in ax.get_xlabel()
     assert ax.yaxis_inverted()  # z toward the Earth drawn downward: mother on top
@@ -56,38 +58,56 @@ def test_stroboscopic_draws_every_particle_at_evenly_spaced_times(short):
 
 
 def test_trajectories_draw_the_three_bodies_tracks(six):
-    fig = tf.trajectories(six)
-    stretch = tf.x_stretch(six, bodies=tf.BODIES)
-    for b in tf.BODIES:
-        line = _by_gid(fig, f"track-{b}")
-        np.testing.assert_array_equal(line.get_xydata(), six.body(b))
-    marks = tf.time_marks(six.t_final)
+    fig = tv.trajectories(six)
+    stretch = tv.x_stretch(six, bodies=tv.BODIES)
+    for b in tv.BODIES:
+        np.testing.assert_array_equal(_by_gid(fig, f"track-{b}").get_xydata(), six.body(b))
+    marks = tv.time_marks(six.t_final)
     dots = _by_gid(fig, "marks-crawler").get_xydata()
     np.testing.assert_array_equal(dots, six.body("crawler")[np.searchsorted(six.t, marks)])
     assert f"×{stretch:g}" in fig.axes[0].get_xlabel()
+    # the time labels name marks that exist, the first one (0 s) always
+    labels = [t.get_text() for t in fig.axes[0].texts]
+    assert labels[0] == "0 s" and set(labels) <= {f"{m:.0f} s" for m in marks}
     plt.close(fig)
 
 
 def test_compare_uses_common_axes_stretch_and_marks(six, short):
-    fig = tf.compare_trajectories({"a": six, "b": short})
+    fig = tv.compare_trajectories({"a": six, "b": short})
     a, b = fig.axes[:2]
     assert a.get_xlim() == b.get_xlim() and a.get_ylim() == b.get_ylim()
     assert a.get_xlabel() == b.get_xlabel()
     for ax, run in ((a, six), (b, short)):
         (track,) = [ln for ln in ax.lines if ln.get_gid() == "track-crawler"]
         np.testing.assert_array_equal(track.get_xydata(), run.body("crawler"))
+    with pytest.raises(ValueError, match="results"):
+        tv.compare_trajectories({})
     plt.close(fig)
 
 
 def test_arc_length_curve_is_the_result_s(six, short):
-    fig = tf.arc_length({"six": six, "short": short})
+    fig = tv.arc_length({"six": six, "short": short})
     np.testing.assert_array_equal(_by_gid(fig, "s-six").get_ydata(), six.s)
     np.testing.assert_array_equal(_by_gid(fig, "s-short").get_xdata(), short.t)
     plt.close(fig)
 
 
+def test_study_trajectories_and_tension_map_draw_the_result(six, short):
+    fig = tv.plot_trajectories({"six": six, "short": short})
+    for i, run in enumerate((six, short)):
+        for b in tv.BODIES:
+            np.testing.assert_array_equal(_by_gid(fig, f"track-{b}-{i}").get_xydata(), run.body(b))
+    fig2 = tv.plot_tension_map(six)
+    np.testing.assert_array_equal(_by_gid(fig2, "track-crawler").get_ydata(), six.s)
+    mesh = fig2.axes[0].collections[0]
+    lim = float(np.percentile(np.abs(six.tension), 99.5))
+    keep = ~six.is_event  # event samples sit at joint crossings, off the uniform grid
+    np.testing.assert_array_equal(np.ravel(mesh.get_array()), np.clip(six.tension[keep].T, -lim, lim).ravel())
+    plt.close("all")
+
+
 def test_x_stretch_is_round_and_validated(six):
-    f = tf.x_stretch(six)
+    f = tv.x_stretch(six)
     mant = f / 10 ** np.floor(np.log10(f))
     assert mant in (1.0, 2.0, 5.0)
     xs, zs = six.orbiting[..., 0], six.orbiting[..., 1]
@@ -95,18 +115,19 @@ def test_x_stretch_is_round_and_validated(six):
     assert f * np.ptp(xs) <= np.ptp(zs) * (1 + 1e-12)
     assert f * np.ptp(xs) > np.ptp(zs) / 2.5
     with pytest.raises(ValueError, match="target"):
-        tf.x_stretch(six, target=0.0)
+        tv.x_stretch(six, target=0.0)
     with pytest.raises(ValueError, match="n_frames"):
-        tf.snapshot_indices(six, 1)
+        tv.snapshot_indices(six, 1)
 
 
 def test_figures_are_written(tmp_path, short):
-    path = tf.save_figure(tf.overview(short), tmp_path / "sub" / "overview.png")
+    path = tv.save_figure(tv.overview(short), tmp_path / "sub" / "overview.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    gif = tf.write_animation(short, tmp_path / "a.gif", n_frames=3)
+    gif = tv.write_animation(short, tmp_path / "a.gif", n_frames=3)
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     with pytest.raises(ValueError, match="gif"):
-        tf.write_animation(short, tmp_path / "a.mp4")
+        tv.write_animation(short, tmp_path / "a.mp4")
+    assert not (tmp_path / "a.mp4").exists()
     plt.close("all")
 
 
@@ -126,22 +147,3 @@ def test_motion_summary_coriolis_and_approach(six):
     assert "sensitivity" in stable
     with pytest.raises(ValueError, match="figure"):
         cmp.figure_table(six, "fig9")
-
-
-def test_widgets_resimulate_on_change():
-    from tetherlib.views import widgets as tw
-
-    box = tw.s0_n_explorer("arc_length", params=tl.MAST_6, S0=650.0, t_end=300.0)
-    assert box.result().S0 == 650.0
-    box.controls["S0"].value = 640.0
-    assert box.result().S0 == 640.0 and box.result().params.n_particles == 6
-    box.controls["N"].value = 11
-    assert box.result().params.n_particles == 11
-    with pytest.raises(ValueError, match="plot"):
-        tw.s0_n_explorer("nonsense", params=tl.MAST_6, run=False)
-    with pytest.raises(ValueError, match="S0"):
-        tw.s0_n_explorer(params=tl.MAST_6, S0=900.0, run=False)
-    full = tw.full_explorer(params=tl.MAST_6, S0=650.0, t_end=200.0, plot="arc_length")
-    full.controls["gravity"].value = "linear"
-    assert full.result().params.gravity == "linear"
-    plt.close("all")

@@ -1,1 +1,29 @@
-"""What a reader sees: figures and interactive explorers."""
+"""What a reader sees: figures and interactive explorers, in one style.
+
+``import tetherlib.views as tv`` gives everything a notebook calls:
+
+- style and saving: :data:`BODY_COLORS`, :func:`save_figure` (:mod:`.style`);
+- the paper's figures: :func:`stroboscopic`, :func:`trajectories`, :func:`compare_trajectories`,
+  :func:`arc_length`, :func:`overview` (:mod:`.paper_figures`), :func:`write_animation`;
+- the studies' figures: ``plot_*`` (:mod:`.study_figures`);
+- explorers: :func:`s0_n_explorer`, :func:`full_explorer`, :func:`study_explorer`
+  (:mod:`.widgets`), built on :class:`Explorer` (:mod:`.explorer`);
+- :func:`about` for a notebook's About cell.
+"""
+from .about import about, versions
+from .animation import write_animation
+from .explorer import HINT, RUNS, Explorer, hint_only
+from .frames import snapshot_indices, time_marks, x_stretch
+from .paper_figures import arc_length, compare_trajectories, overview, stroboscopic, trajectories
+from .study_figures import (plot_convergence, plot_crossing_maps, plot_escape, plot_invariant_drifts,
+                            plot_libration, plot_tension_map, plot_tolerance, plot_trajectories,
+                            plot_transit_sweep)
+from .style import BODIES, BODY_COLORS, RUN_COLORS, save_figure
+from .widgets import PLOTS, VIEWS, full_explorer, s0_n_explorer, study_explorer
+
+__all__ = ["about", "versions", "write_animation", "HINT", "RUNS", "Explorer", "hint_only",
+           "snapshot_indices", "time_marks", "x_stretch", "arc_length", "compare_trajectories", "overview",
+           "stroboscopic", "trajectories", "plot_convergence", "plot_crossing_maps", "plot_escape",
+           "plot_invariant_drifts", "plot_libration", "plot_tension_map", "plot_tolerance",
+           "plot_trajectories", "plot_transit_sweep", "BODIES", "BODY_COLORS", "RUN_COLORS",
+           "save_figure", "PLOTS", "VIEWS", "full_explorer", "s0_n_explorer", "study_explorer"]

@@ -1,139 +1,98 @@
-"""ipywidgets explorers: controls that re-simulate and redraw, so notebooks stay one line long.
+"""The explorers the notebooks and the app call, all built on :mod:`tetherlib.views.explorer`.
 
-Every explorer re-simulates only when a control is released (``continuous_update=False``) and
-keeps a small cache of runs, so going back to a setting is instant. The drawing is any callable
-``plot(result) -> Figure`` or the name of a figure kind of ``tetherlib.figures.PLOTTERS``.
+Every explorer re-simulates only when a control is released (``continuous_update=False``),
+shares the one run cache and draws one of the figure kinds of :data:`PLOTS` (or any callable
+``plot(result) -> Figure``). Controls are labelled alike everywhere: ``S0 (m)``, ``N`` and the
+option names of ``tetherlib.model.options`` with their choices read from there.
 """
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Sequence
 
+import ipywidgets as W
+
+from ..analysis.closed_forms import escape_law
+from ..model.options import DT_OUT, T_END, choices
 from ..model.params import MAST, TetherParams
-from ..model.result import SimulationError, SimulationResult
-from ..model.simulate import simulate
+from . import paper_figures as pf
+from . import study_figures as sf
+from .animation import write_animation
+from .explorer import RUNS, Explorer
 
 #: discretisations offered by default (N = 6 is the paper's six-mass model, 101 its main one)
 N_OPTIONS = (6, 11, 21, 51, 101)
+#: the model options an explorer offers by default (``tether`` is left out: an elastic tether
+#: needs steps of ~1e-3 s, far too slow to follow a slider)
+OPTION_FIELDS = ("crossing", "lumping", "gravity")
+_STYLE = {"description_width": "initial"}
 
 
-def _plotter(plot) -> Callable:
-    from .figures import PLOTTERS
+def _label(r) -> str:
+    return f"N = {r.params.n_particles}, S0 = {r.S0:g} m"
 
+
+def _escape(r):
+    law = escape_law(r.params, r.S0, r.t) - r.params.neutral_point
+    return sf.plot_escape({_label(r): r}, {"cosh law (rigid radial tether)": (r.t, law)})
+
+
+#: figure kinds by name: ``plot(result) -> Figure``
+PLOTS: dict[str, Callable] = {
+    "stroboscopic": pf.stroboscopic,
+    "trajectories": pf.trajectories,
+    "arc_length": pf.arc_length,
+    "overview": pf.overview,
+    "tension": sf.plot_tension_map,
+    "crossings": lambda r: sf.plot_crossing_maps({r.params.crossing: r}, title=_label(r)),
+    "escape": _escape,
+}
+#: the views of :func:`study_explorer`
+VIEWS = ("trajectories", "tension", "crossings", "escape")
+
+
+def plotter(plot) -> Callable:
+    """A figure kind of :data:`PLOTS` by name, or ``plot`` itself if it is callable."""
     if callable(plot):
         return plot
-    if plot in PLOTTERS:
-        return PLOTTERS[plot]
+    if plot in PLOTS:
+        return PLOTS[plot]
     raise ValueError(f"plot={plot!r}: give a callable plot(result) -> Figure or one of "
-                     f"{', '.join(map(repr, PLOTTERS))}")
+                     f"{', '.join(map(repr, PLOTS))}")
 
 
-class _Runs:
-    """Simulations by their settings, the failures kept with their partial result."""
-
-    def __init__(self, size: int = 16):
-        self.size = size
-        self.cache: dict = {}
-
-    def get(self, params: TetherParams, S0: float, t_end: float, dt_out: float):
-        key = (params, S0, t_end, dt_out)
-        if key not in self.cache:
-            try:
-                self.cache[key] = (simulate(params, S0, t_end=t_end, dt_out=dt_out), None)
-            except SimulationError as err:
-                self.cache[key] = (err.result, str(err))
-            if len(self.cache) > self.size:
-                self.cache.pop(next(iter(self.cache)))
-        return self.cache[key]
-
-
-def explorer(controls: Mapping, compute: Callable, plot: Callable, run: bool = True,
-             extra_buttons=()):
-    """A generic explorer: ``controls`` (name -> widget) feed ``compute(**values) -> (result, error)``,
-    whose result ``plot(result)`` draws into an output area.
-
-    Parameters
-    ----------
-    controls : mapping str -> ipywidgets.ValueWidget
-    compute : callable
-        Returns ``(SimulationResult or None, error message or None)``.
-    plot : callable
-        ``plot(result) -> matplotlib Figure``.
-    run : bool
-        Draw once at construction (False: wait for the first change).
-    extra_buttons : sequence of (label, callback(result, output))
-        More buttons; each callback gets the current result and the output widget.
-
-    Returns
-    -------
-    ipywidgets.VBox
-        With attributes ``.output`` (the Output widget), ``.controls`` and ``.result()``
-        (the run currently drawn) for programmatic use.
-    """
-    import ipywidgets as W
-    import matplotlib.pyplot as plt
-
-    out = W.Output()
-    status = W.HTML()
-    state = {"result": None}
-
-    def redraw(_change=None):
-        values = {name: w.value for name, w in controls.items()}
-        status.value = "<i>simulating...</i>"
-        result, error = compute(**values)
-        state["result"] = result
-        status.value = (f"<b>failed</b>: {error} (partial result drawn)" if error else
-                        (result.summary().splitlines()[1] if result is not None else ""))
-        # set the Output widget's outputs directly rather than capturing with ``with out:``:
-        # capture routes messages through the front end (or nbclient), and headless runs
-        # (papermill, nbval) can then hang on a widget model that is not registered yet
-        out.outputs = ()
-        if result is not None:
-            fig = plot(result)
-            out.append_display_data(fig)
-            plt.close(fig)
-
-    for w in controls.values():
-        w.observe(redraw, names="value")
-    buttons = []
-    for label, callback in extra_buttons:
-        b = W.Button(description=label)
-        b.on_click(lambda _b, cb=callback: cb(state["result"], out))
-        buttons.append(b)
-    box = W.VBox([W.HBox(list(controls.values()) + buttons, layout=W.Layout(flex_flow="row wrap")),
-                  status, out])
-    box.output, box.controls, box.result = out, dict(controls), lambda: state["result"]
-    if run:
-        redraw()
-    return box
-
-
-def _s0_n_controls(params: TetherParams, S0: float, N: int, s0_range, n_options) -> dict:
-    """The S0 slider and the N selector shared by the explorers (validated)."""
-    import ipywidgets as W
-
+def s0_n_controls(params: TetherParams, S0: float, N: int, s0_range=(400.0, 800.0, 5.0),
+                  n_options: Sequence[int] = N_OPTIONS) -> dict:
+    """The S0 slider (m) and the N selector every explorer starts with (validated)."""
     lo, hi, step = (float(v) for v in s0_range)
     if not (0.0 <= lo < hi <= params.length and step > 0):
         raise ValueError(f"s0_range={s0_range!r}: need 0 <= min < max <= L = {params.length} m, step > 0")
     if not lo <= S0 <= hi:
         raise ValueError(f"S0={S0!r} is outside s0_range {lo}..{hi} m")
     return {
-        "S0": W.FloatSlider(value=S0, min=lo, max=hi, step=step, description="S0 (m)",
+        "S0": W.FloatSlider(value=S0, min=lo, max=hi, step=step, description="S0 (m)", style=_STYLE,
                             continuous_update=False, readout_format=".1f"),
-        "N": W.Dropdown(options=sorted(set(int(n) for n in n_options) | {N}), value=N, description="N"),
+        "N": W.Dropdown(options=sorted(set(int(n) for n in n_options) | {int(N)}), value=int(N),
+                        description="N", style=_STYLE, layout=W.Layout(width="120px")),
     }
 
 
-def s0_n_explorer(plot="stroboscopic", params: TetherParams = MAST, S0: float = 600.0,
-                  N: int | None = None, s0_range=(400.0, 800.0, 5.0), n_options=N_OPTIONS,
-                  t_end: float = 20000.0, dt_out: float = 10.0, run: bool = True):
-    """Sliders for the crawler's start S0 (m) and the discretisation N; redraws ``plot``.
+def option_controls(params: TetherParams, fields: Sequence[str] = OPTION_FIELDS) -> dict:
+    """One dropdown per model option (choices from ``tetherlib.model.options``), set to ``params``."""
+    return {f: W.Dropdown(options=choices(f), value=getattr(params, f), description=f, style=_STYLE,
+                          layout=W.Layout(width="190px")) for f in fields}
+
+
+def full_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int | None = None,
+                  s0_range=(400.0, 800.0, 5.0), n_options: Sequence[int] = N_OPTIONS,
+                  t_end: float = T_END, dt_out: float = DT_OUT, plot="overview",
+                  options: Sequence[str] = OPTION_FIELDS,
+                  animation_path: str | None = "../results/explorer.gif", run: bool = True) -> Explorer:
+    """S0, N and the model options (crossing map, lumping, gravity); redraws ``plot``.
 
     Parameters
     ----------
-    plot : str or callable
-        A kind of ``tetherlib.figures.PLOTTERS`` or ``plot(result) -> Figure``.
     params : TetherParams
-        System; N is replaced by the selector's value.
+        System; N and the options are replaced by the controls' values.
     S0 : float
         Initial crawler arc length from the mother, m.
     N : int or None
@@ -143,55 +102,62 @@ def s0_n_explorer(plot="stroboscopic", params: TetherParams = MAST, S0: float = 
     n_options : sequence of int
     t_end, dt_out : float
         Simulation end and output spacing, s.
+    plot : str or callable
+        A kind of :data:`PLOTS` or ``plot(result) -> Figure``.
+    options : sequence of str
+        Option fields offered as dropdowns (any of ``tetherlib.model.options.OPTIONS``).
+    animation_path : str or None
+        A "write animation" button writes the current run to this ``.gif`` (None: no button).
     run : bool
         Simulate and draw at construction.
 
     Returns
     -------
-    ipywidgets.VBox (see :func:`explorer`)
+    Explorer
+        ``.controls`` (by name), ``.output``, ``.status``, ``.result()``, ``.redraw()``.
     """
-    draw = _plotter(plot)
+    draw = plotter(plot)
     N = params.n_particles if N is None else int(N)
-    runs = _Runs()
-    controls = _s0_n_controls(params, S0, N, s0_range, n_options)
-    return explorer(controls, lambda S0, N: runs.get(params.with_(n_particles=N), S0, t_end, dt_out),
-                    draw, run=run)
+    controls = s0_n_controls(params, S0, N, s0_range, n_options) | option_controls(params, options)
+
+    def compute(S0, N, **opts):
+        return RUNS.get(params.with_(n_particles=N, **opts), S0, t_end, dt_out)
+
+    buttons = []
+    if animation_path is not None:
+        def animate(box: Explorer) -> None:
+            if box.result() is not None:
+                box.output.append_stdout(f"animation written to {write_animation(box.result(), animation_path)}\n")
+        buttons.append(("write animation", animate))
+    return Explorer(controls, compute, draw, buttons=buttons, run=run)
 
 
-def full_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int | None = None,
-                  s0_range=(400.0, 800.0, 5.0), n_options=N_OPTIONS, t_end: float = 20000.0,
-                  dt_out: float = 10.0, plot="overview", animation_path="../results/explorer.gif",
-                  run: bool = True):
-    """S0, N, crossing map, lumping and gravity model; redraws the overview (stroboscopic picture,
-    trajectories, s(t)); a button writes an animation of the current run to ``animation_path``.
+def s0_n_explorer(plot="stroboscopic", params: TetherParams = MAST, S0: float = 600.0,
+                  N: int | None = None, s0_range=(400.0, 800.0, 5.0), n_options: Sequence[int] = N_OPTIONS,
+                  t_end: float = T_END, dt_out: float = DT_OUT, run: bool = True) -> Explorer:
+    """Only the S0 slider (m) and the N selector over ``plot`` (see :func:`full_explorer`)."""
+    return full_explorer(params, S0, N, s0_range, n_options, t_end, dt_out, plot, options=(),
+                         animation_path=None, run=run)
 
-    Parameters are those of :func:`s0_n_explorer`, plus ``animation_path`` (a ``.gif`` file).
 
-    Returns
-    -------
-    ipywidgets.VBox (see :func:`explorer`)
+def study_explorer(view: str = "trajectories", n_particles: int = 6, S0: float = 600.0,
+                   t_end: float = T_END, dt_out: float = 20.0, run: bool = True) -> Explorer:
+    """One run of the studies (06-11): N, S0 (0.5 m steps), crossing map, lumping, gravity; see ``view``.
+
+    Parameters
+    ----------
+    view : {"trajectories", "tension", "crossings", "escape"}
+        Body tracks, the tension map, the crossing log, or |s - s_n| against the cosh law.
+    n_particles : int
+        Initial N.
+    S0 : float
+        Initial crawler position, m from the mother.
+    t_end, dt_out : float
+        Longest simulated time and output spacing, s.
+    run : bool
+        Simulate and draw at construction.
     """
-    import ipywidgets as W
-
-    from ..model.options import choices
-
-    draw = _plotter(plot)
-    N = params.n_particles if N is None else int(N)
-    runs = _Runs()
-    controls = _s0_n_controls(params, S0, N, s0_range, n_options) | {
-        "crossing": W.Dropdown(options=choices("crossing"), value=params.crossing, description="crossing"),
-        "lumping": W.Dropdown(options=choices("lumping"), value=params.lumping, description="lumping"),
-        "gravity": W.Dropdown(options=choices("gravity"), value=params.gravity, description="gravity"),
-    }
-
-    def compute(S0, N, crossing, lumping, gravity):
-        p = params.with_(n_particles=N, crossing=crossing, lumping=lumping, gravity=gravity)
-        return runs.get(p, S0, t_end, dt_out)
-
-    def animate(result: SimulationResult | None, out) -> None:
-        from .figures import write_animation
-
-        if result is not None:
-            out.append_stdout(f"animation written to {write_animation(result, animation_path)}\n")
-
-    return explorer(controls, compute, draw, run=run, extra_buttons=[("write animation", animate)])
+    if view not in VIEWS:
+        raise ValueError(f"view={view!r}: choose one of {', '.join(map(repr, VIEWS))}")
+    return full_explorer(MAST, S0, n_particles, (400.0, 800.0, 0.5), N_OPTIONS, t_end, dt_out, view,
+                         animation_path=None, run=run)

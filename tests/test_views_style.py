@@ -1,0 +1,175 @@
+"""Every figure kind is legible at notebook size and speaks one colour language.
+
+Each kind is drawn on real (short) runs with the user's default font size set to 6 pt, so that
+only sizes the figure sets itself count: no text below 9 pt, no two texts overlapping, at most
+10 in wide at 100 dpi (shown unscaled in a notebook), the bodies in the same three colours in
+every kind, rcParams untouched.
+"""
+import itertools
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from matplotlib.colors import to_hex  # noqa: E402
+from matplotlib.text import Text  # noqa: E402
+
+import tetherlib as tl  # noqa: E402
+import tetherlib.views as tv  # noqa: E402
+from tetherlib.analysis import checks as rc  # noqa: E402
+from tetherlib.analysis import closed_forms as st  # noqa: E402
+from tetherlib.analysis.sweeps import sweep  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """Runs whose figures are crowded enough to matter: many crossings, a failed map, three Ns."""
+    r21 = tl.simulate(tl.MAST.with_(n_particles=21), 600.0)
+    r6 = tl.simulate(tl.MAST_6, 650.0)
+    plastic, _ = rc.simulate_or_partial(tl.MAST.with_(n_particles=21, crossing="plastic"), 600.0)
+    paper, _ = rc.simulate_or_partial(tl.MAST_6.with_(crossing="paper"), 600.0, max_steps=200000)
+    return {"N = 21": r21, "N = 6": r6, "plastic": plastic, "paper": paper}
+
+
+@pytest.fixture(scope="module")
+def kinds(runs):
+    """Every figure kind of tetherlib.views, as name -> callable drawing it."""
+    r21, r6 = runs["N = 21"], runs["N = 6"]
+    table = sweep([{"n_particles": n, "S0": s, "lumping": lump} for n in (6, 11) for s in (590.0, 610.0)
+                   for lump in ("paper", "conserve")], out=None, executor="serial", progress=False)
+    tol = rc.tolerance_study(tl.MAST_6, 600.0, (1e-8, 1e-10))
+    t, ang = st.libration_run(tl.MAST_6.with_(gravity="linear"), 0.02, 6000.0)
+    s = np.linspace(560.0, 640.0, 50)
+    curves = {"rigid radial, N = 6": (s, st.escape_arrival_time(tl.MAST_6, s))}
+    return {
+        "stroboscopic": lambda: tv.stroboscopic(r21),
+        "trajectories": lambda: tv.trajectories(r21),
+        "compare_trajectories": lambda: tv.compare_trajectories({"N = 21": r21, "N = 6": r6}),
+        "arc_length": lambda: tv.arc_length(runs),
+        "overview": lambda: tv.overview(r21),
+        "invariant_drifts": lambda: tv.plot_invariant_drifts(runs),
+        "libration": lambda: tv.plot_libration(t, ang, 1.959e-3, 1.959e-3),
+        "tolerance": lambda: tv.plot_tolerance(tol),
+        "crossing_maps": lambda: tv.plot_crossing_maps(runs, title="N = 21, S0 = 600 m"),
+        "study_trajectories": lambda: tv.plot_trajectories(runs),
+        "convergence": lambda: tv.plot_convergence(rc.convergence_table(table, "t_within_100m"), "t_within_100m"),
+        "transit_sweep": lambda: tv.plot_transit_sweep(table, curves, curves, paper_time=4816.0,
+                                                       neutral={6: tl.MAST_6.neutral_point}),
+        "tension_map": lambda: tv.plot_tension_map(r21),
+        "escape": lambda: tv.PLOTS["escape"](r21),
+        "explorer_crossings": lambda: tv.PLOTS["crossings"](runs["paper"]),
+    }
+
+
+@pytest.fixture(scope="module")
+def drawn(kinds):
+    """Each kind drawn once under a 6 pt default font (the figure must set its own sizes)."""
+    before = dict(matplotlib.rcParams)
+    figs = {}
+    with matplotlib.rc_context({"font.size": 6.0}):
+        for name, draw in kinds.items():
+            fig = draw()
+            fig.canvas.draw()
+            figs[name] = fig
+    yield figs, before
+    plt.close("all")
+
+
+def _texts(fig):
+    """The texts a reader sees: tick labels only of ticks inside the view (others are not drawn)."""
+    def shown(t):
+        return t.get_visible() and t.get_text().strip()
+
+    ticks, texts = set(), []
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            scale = axis.get_transform()  # compare in the scale's coordinates (log: decades)
+            lo, hi = sorted(scale.transform(np.asarray(axis.get_view_interval(), float)))
+            eps = 1e-9 * (hi - lo)
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update((id(tick.label1), id(tick.label2)))
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    loc = scale.transform(np.array([tick.get_loc()], float))[0]
+                texts += [t for t in (tick.label1, tick.label2) if shown(t) and lo - eps <= loc <= hi + eps]
+    return texts + [t for t in fig.findobj(Text) if id(t) not in ticks and shown(t)]
+
+
+def test_every_kind_is_drawn_and_rcparams_are_untouched(drawn, kinds):
+    figs, before = drawn
+    assert set(figs) == set(kinds)
+    assert dict(matplotlib.rcParams) == before
+
+
+def test_no_text_below_9_pt(drawn):
+    small = {name: sorted({(round(t.get_fontsize(), 1), t.get_text()[:30]) for t in _texts(fig)
+                           if t.get_fontsize() < tv.style.MIN_FONT})
+             for name, fig in drawn[0].items()}
+    assert not any(small.values()), {k: v for k, v in small.items() if v}
+    assert all(len(_texts(fig)) > 10 for fig in drawn[0].values())  # tick labels, labels, titles were found
+
+
+def test_no_two_texts_overlap(drawn):
+    overlaps = {}
+    for name, fig in drawn[0].items():
+        renderer = fig.canvas.get_renderer()
+        with np.errstate(invalid="ignore"):  # a colour bar's end ticks can have a NaN extent: skipped
+            boxes = [(t.get_text()[:25], t.get_window_extent(renderer).expanded(0.98, 0.9)) for t in _texts(fig)]
+        boxes = [(text, box) for text, box in boxes if np.all(np.isfinite(box.get_points()))]
+        hits = [(a, b) for (a, ba), (b, bb) in itertools.combinations(boxes, 2) if ba.overlaps(bb)]
+        if hits:
+            overlaps[name] = hits[:5]
+    assert not overlaps, overlaps
+
+
+def test_no_text_is_cut_by_the_figure_edge(drawn):
+    cut = {}
+    for name, fig in drawn[0].items():
+        renderer = fig.canvas.get_renderer()
+        w, h = fig.canvas.get_width_height()
+        with np.errstate(invalid="ignore"):
+            boxes = [(t.get_text()[:25], t.get_window_extent(renderer)) for t in _texts(fig)]
+        out = [text for text, b in boxes if np.all(np.isfinite(b.get_points()))
+               and (b.x0 < -0.5 or b.y0 < -0.5 or b.x1 > w + 0.5 or b.y1 > h + 0.5)]
+        if out:
+            cut[name] = out[:5]
+    assert not cut, cut
+
+
+def test_sizes_show_unscaled_and_large_enough(drawn):
+    for name, fig in drawn[0].items():
+        w, h = fig.get_size_inches()
+        assert fig.dpi == tv.style.DPI, name
+        assert w <= 10.0 + 1e-9, (name, w)  # a notebook shows up to ~1000 px without scaling
+        assert w * fig.dpi >= 640 and h * fig.dpi >= 450, (name, w, h)  # not the old 512 x 320 px
+
+
+def test_one_colour_per_body_in_every_kind(drawn):
+    seen = {b: set() for b in tv.BODIES}
+    kinds_with = {b: set() for b in tv.BODIES}
+    for name, fig in drawn[0].items():
+        for ax in fig.axes:
+            for line in ax.lines:
+                gid = line.get_gid() or ""
+                for b in tv.BODIES:
+                    if gid.startswith((f"track-{b}", f"marks-{b}", f"{b}-")):
+                        seen[b].add(to_hex(line.get_color()))
+                        kinds_with[b].add(name)
+    for b in tv.BODIES:
+        assert seen[b] == {to_hex(tv.BODY_COLORS[b])}, (b, seen[b])
+    # the body colours are checked in the picture, trajectory and study kinds alike
+    assert {"stroboscopic", "trajectories", "overview", "study_trajectories"} <= kinds_with["mother"]
+    assert "tension_map" in kinds_with["crawler"]
+    # and no run colour can be mistaken for a body
+    assert not {to_hex(c) for c in tv.RUN_COLORS} & {to_hex(c) for c in tv.BODY_COLORS.values()}
+
+
+def test_plot_functions_draw_into_given_axes(runs):
+    r = runs["N = 6"]
+    for draw in (lambda ax: tv.trajectories(r, ax=ax), lambda ax: tv.arc_length(r, ax=ax),
+                 lambda ax: tv.plot_tension_map(r, ax=ax), lambda ax: tv.plot_trajectories({"a": r}, ax=ax)):
+        fig, ax = plt.subplots()
+        assert draw(ax) is fig
+        plt.close(fig)
