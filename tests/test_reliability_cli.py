@@ -37,6 +37,7 @@ def no_run(monkeypatch):
     def refuse(*a, **k):
         raise AssertionError("simulate was called")
     monkeypatch.setattr(simulate_module, "simulate", refuse)
+    monkeypatch.setattr(cli, "simulate", refuse)  # the CLI's own reference to it
 
 
 def _refused(capsys, argv, *fragments):
@@ -122,7 +123,7 @@ def test_non_finite_numbers_become_null_and_are_named(capsys, monkeypatch, short
     bad.energy[3] = np.nan
     bad.Y = short_run.Y.copy()
     bad.Y[-1, 0] = np.inf  # the mother's last position
-    monkeypatch.setattr(simulate_module, "simulate", lambda *a, **k: bad)
+    monkeypatch.setattr(cli, "simulate", lambda *a, **k: bad)
     assert cli.main(BASE + ["--json", "--t-end", "600"]) == 1
     d = _strict(capsys.readouterr().out)
     assert d["energy_drift"] is None and d["samples"][-1]["mother"][0] is None
@@ -160,7 +161,7 @@ def test_interrupt_keeps_the_partial_result(capsys, monkeypatch, tmp_path, short
     def interrupted(*a, **k):
         raise SimulationInterrupted("interrupted at t = 600 s (Ctrl-C); the partial result is on this "
                                     "exception's .result", short_run)
-    monkeypatch.setattr(simulate_module, "simulate", interrupted)
+    monkeypatch.setattr(cli, "simulate", interrupted)
     out = tmp_path / "part.npz"
     assert cli.main(BASE + ["--out", str(out)]) == 130
     err = capsys.readouterr().err.strip().splitlines()
@@ -206,7 +207,7 @@ def test_failures_never_mention_the_api_attribute(capsys, monkeypatch, short_run
     def fails(*a, **k):
         raise SimulationError("step size underflow at t = 12 s; the partial result is on this exception's "
                               ".result", short_run)
-    monkeypatch.setattr(simulate_module, "simulate", fails)
+    monkeypatch.setattr(cli, "simulate", fails)
     assert cli.main(BASE) == 1
     out = capsys.readouterr().out
     assert "FAILED: step size underflow at t = 12 s" in out and ".result" not in out

@@ -27,10 +27,14 @@ from pathlib import Path
 import numpy as np
 
 from ..model import options as opt
+from ..model.initial import check_s0
 from ..model.outputs import check_output_file, finite_json, plain_message
-from ..model.params import TetherParams
+from ..model.params import TetherParams, _check_positive
+from ..model.result import SimulationError
+from ..model.simulate import simulate
 from . import sweep_files
 from .sweep_files import SweepFileBusy, SweepFileWarning  # noqa: F401 -- part of this module's API
+from .sweep_pool import run_on, run_pool
 
 PARAM_FIELDS = tuple(f.name for f in fields(TetherParams) if f.init)
 #: run fields of a case and their defaults (a sweep keeps a coarser output grid than simulate)
@@ -80,8 +84,6 @@ def normalise_case(case) -> dict:
     full = params.as_dict()
     for k, default in RUN_FIELDS.items():
         full[k] = case.get(k, default)
-    from ..model.initial import check_s0
-    from ..model.params import _check_positive
     full["S0"] = None if full["S0"] is None else check_s0(params, full["S0"])
     for k in ("t_end", "dt_out", "rtol", "atol"):
         full[k] = _check_positive(k, full[k])
@@ -120,9 +122,6 @@ def run_case(case: dict) -> dict:
     Numbers that do not apply (no arrival, never within 100 m, no result) are None; a
     non-finite result is None too, and named in ``error``.
     """
-    from ..model.result import SimulationError
-    from ..model.simulate import simulate
-
     rec = dict(case)
     rec["case_id"] = case_id(case)
     rec["code"] = code_fingerprint()
@@ -294,10 +293,8 @@ def _run(norm, ids, out, executor, max_workers, progress, done) -> np.ndarray:
             for c in todo.values():
                 keep(run_case(c))
         elif todo and executor is None:
-            from .sweep_pool import run_pool
             run_pool(run_case, todo, keep, max_workers, failed_record)
         elif todo:
-            from .sweep_pool import run_on
             run_on(executor, run_case, todo, keep, failed_record)
     finally:
         if bar is not None:

@@ -14,6 +14,17 @@ import importlib
 import math
 import sys
 import time
+from dataclasses import fields
+
+import numpy as np
+
+from ..model import options as opt
+from ..model.initial import check_s0
+from ..model.options import OPTIONS
+from ..model.outputs import check_output_file, dumps_finite, plain_message
+from ..model.params import TetherParams, _check_positive
+from ..model.result import SimulationError, SimulationInterrupted
+from ..model.simulate import MAX_OUTPUT_BYTES, output_bytes, simulate
 
 #: sub-commands provided by other modules: name -> (module, help). Each module has
 #: ``add_arguments(parser)`` and ``run(args) -> int`` and is cheap to import.
@@ -61,11 +72,6 @@ def add_param_arguments(p: argparse.ArgumentParser, as_lists: bool = False) -> N
 
     ``as_lists``: the flags take comma-separated lists (for sweeps), parsed by the caller.
     """
-    from dataclasses import fields
-
-    from ..model.options import OPTIONS
-    from ..model.params import TetherParams
-
     defaults = {f.name: f.default for f in fields(TetherParams) if f.init}
     for name, (flag, help_) in PARAM_FLAGS.items():
         d = defaults[name]
@@ -82,18 +88,11 @@ def add_param_arguments(p: argparse.ArgumentParser, as_lists: bool = False) -> N
 def param_type(name: str) -> type:
     """The type a flag's value is parsed as: that of the field's default; float for a field
     whose default is None (not given: e.g. ``drive_speed``, ``stop_at``)."""
-    from dataclasses import fields
-
-    from ..model.params import TetherParams
-
     d = next(f.default for f in fields(TetherParams) if f.name == name)
     return float if d is None else type(d)
 
 
 def _simulate_arguments(p: argparse.ArgumentParser) -> None:
-    from ..model import options as opt
-    from ..model.simulate import MAX_OUTPUT_BYTES
-
     p.add_argument("--s0", type=float, required=True, help="crawler's initial arc length from the mother, m")
     add_param_arguments(p)
     p.add_argument("--t-end", type=float, default=opt.T_END, help=f"s (default {opt.T_END:g})")
@@ -118,8 +117,6 @@ def samples(result, every: float) -> list[dict]:
     """Samples at t = 0, every ``every`` s and the final time (nearest output sample; exact when
     ``every`` is a multiple of the output spacing, as the CLI arranges). Of two output samples at
     the same time (a crossing on the grid), the later one: the state after the event."""
-    import numpy as np
-
     t = result.t
     times = np.append(np.arange(0.0, result.t_final, every), result.t_final)
     # the nearest output time (the earlier of two equally near), then its last sample
@@ -142,8 +139,6 @@ _RUN_FLAGS = {"S0": "--s0", "t_end": "--t-end", "dt_out": "--dt-out"}
 def flagged(message) -> str:
     """An error for a shell user: one line, without the API's ``.result`` pointer, and prefixed
     with the flag when it starts with a model field (``--particles: n_particles=1 must be ...``)."""
-    from ..model.outputs import plain_message
-
     text = plain_message(message)
     flags = {**_RUN_FLAGS, **{name: flag for name, (flag, _) in PARAM_FLAGS.items()}}
     name = text.split("=", 1)[0]
@@ -161,11 +156,6 @@ def _check_run(args):
     The output grid is refined so that every JSON sample falls on it; its size and that of
     the JSON samples are estimated here, before anything is allocated.
     """
-    from ..model.initial import check_s0
-    from ..model.outputs import check_output_file
-    from ..model.params import TetherParams, _check_positive
-    from ..model.simulate import output_bytes
-
     for flag, value in (("--t-end", args.t_end), ("--dt-out", args.dt_out), ("--sample-every", args.sample_every),
                         ("--max-output-gib", args.max_output_gib)):
         if not (value > 0 and math.isfinite(value)):
@@ -195,8 +185,6 @@ def _check_run(args):
 def _report(res, args, params, wall, failed) -> tuple[str, dict, str | None]:
     """(JSON text, the object, its error): no NaN or Infinity token; a non-finite number is
     null and named in ``error``."""
-    from ..model.outputs import dumps_finite
-
     d = {"arrival_time": res.arrival_time,
          "arrival_end": res.end if res.arrival_time is not None else None,
          "end": res.end, "t_final": res.t_final, "crossings": res.n_crossings,
@@ -229,10 +217,6 @@ def _save(res, out) -> str | None:
 
 
 def _run_simulate(args) -> int:
-    from ..model.outputs import plain_message
-    from ..model.result import SimulationError, SimulationInterrupted
-    from ..model.simulate import simulate
-
     try:
         params, dt_out, limit, out = _check_run(args)
     except ValueError as err:

@@ -7,8 +7,22 @@ checked before a case runs: the values of every axis, the number of cases (``--m
 """
 from __future__ import annotations
 
+import math
 import sys
 import warnings
+
+import numpy as np
+
+from ..analysis.sweeps import (
+    MAX_CASES,
+    RUN_FIELDS,
+    SweepFileBusy,
+    grid,
+    read_records,
+    sweep,
+)
+from ..model.outputs import check_output_file, plain_message
+from .cli import PARAM_FLAGS, add_param_arguments, flagged, param_type
 
 #: default of --connect-timeout, s
 CONNECT_TIMEOUT = 10.0
@@ -26,8 +40,6 @@ def _count(text: str, flag: str) -> int:
 
 def _floats(text: str, flag: str = "--s0") -> list[float]:
     """'600,650' or '590:610:5' (start:stop:count, inclusive) as floats."""
-    import numpy as np
-
     try:
         if text.count(":") == 2:
             a, b, _ = text.split(":")
@@ -39,9 +51,6 @@ def _floats(text: str, flag: str = "--s0") -> list[float]:
 
 def add_arguments(parser) -> None:
     """Arguments of the ``sweep`` sub-command."""
-    from ..analysis.sweeps import MAX_CASES, RUN_FIELDS
-    from .cli import add_param_arguments
-
     parser.add_argument("--s0", required=True, help="S0 values, m: '600,650' or 'start:stop:count'")
     add_param_arguments(parser, as_lists=True)
     parser.add_argument("--t-end", type=float, default=RUN_FIELDS["t_end"], help="s")
@@ -63,10 +72,6 @@ def _warn_one_line(message, category, filename, lineno, file=None, line=None):
 
 def _cases(args) -> list[dict]:
     """The grid of the arguments, its size checked before any case is built."""
-    import math
-    from ..analysis.sweeps import grid
-    from .cli import PARAM_FLAGS, param_type
-
     if args.max_cases < 1:
         raise ValueError(f"--max-cases={args.max_cases} must be >= 1")
     texts = {"S0": ("--s0", args.s0)} | {name: (flag, getattr(args, name)) for name, (flag, _) in PARAM_FLAGS.items()}
@@ -109,12 +114,6 @@ def _client(args):
 
 def run(args) -> int:
     """Run the ``sweep`` sub-command; prints one line per case and a summary."""
-    import numpy as np
-
-    from ..analysis.sweeps import SweepFileBusy, read_records, sweep
-    from ..model.outputs import check_output_file, plain_message
-    from .cli import flagged
-
     with warnings.catch_warnings():
         warnings.showwarning = _warn_one_line
         try:
