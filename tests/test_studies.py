@@ -92,7 +92,7 @@ def test_study_plots_return_figures_and_keep_rcparams():
     import matplotlib.pyplot as plt
     from matplotlib.figure import Figure
 
-    from tetherlib.views import study_plots as sp
+    from tetherlib.views import study_figures as sp
     from tetherlib.analysis.sweeps import sweep
 
     before = dict(matplotlib.rcParams)

@@ -158,14 +158,17 @@ def _pngs_named(path: Path, params: dict, cwd: Path) -> list[Path]:
 
 
 def execute_inplace(path: Path, timeout: float) -> None:
-    """Run ``path`` from its folder and write it back with its outputs (no widget state)."""
+    """Run ``path`` from its folder and write it back with its outputs: no widget state, and each
+    widget view replaced by the explorer's hint (a stored view could only show an error)."""
     import nbformat
     from nbclient import NotebookClient
+
+    from ..views.explorer import hint_only  # matplotlib and ipywidgets: only when executing
 
     nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=timeout, kernel_name="python3",
                    resources={"metadata": {"path": str(path.parent)}}).execute()
-    nb.metadata.pop("widgets", None)  # widget views stay; their state (with images) is not stored
+    hint_only(nb)
     nbformat.write(nb, path)
 
 
