@@ -102,3 +102,42 @@ def test_sweep_runs_driven_cases(tmp_path):
     table = sweep(cases, out=tmp_path / "s.jsonl", executor="serial", progress=False)
     assert sorted(table["arrival_time"]) == pytest.approx([1000.0, 2000.0], abs=1e-6)
     assert set(table["drive"]) == {"speed"}
+
+
+def test_pause_designed_on_the_closed_form_removes_the_rigid_libration():
+    from tetherlib.analysis import climber_study as cs
+
+    rigid = MAST.with_(n_particles=2)
+    d = cs.design_pause(rigid, 0.3, ramp=500.0, max_pause=cl.libration_period(rigid))
+    assert d["without"] > 0.1 and d["amplitude"] < 1e-3
+    runs = cl.simulate_legs(d["legs"], d["S0"])
+    assert runs[-1].end == "mother"
+    assert cl.amplitude_left(runs[-1]) == pytest.approx(d["amplitude"], abs=1e-5)  # the simulation agrees
+    left, free = cs.libration_left(runs[-1])
+    assert left < 2e-3 and free.end == "t_end"
+
+
+def test_climber_figures_and_explorer():
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    from tetherlib.analysis import climber_study as cs
+    from tetherlib.views import climber_figures as cf
+    from tetherlib.views.climber_widgets import climber_explorer
+
+    before = dict(matplotlib.rcParams)
+    table, runs = cs.transit_table(MAST.with_(n_particles=2), [0.5], directions=(True,))
+    r = runs[(True, 0.5)]
+    legs, S0 = cs.transit_legs(MAST.with_(n_particles=2), 0.5)
+    t, th, _ = cl.legs_closed_form(legs, S0)
+    figs = [cf.plot_pitch_histories({"0.5": r["runs"]}, {"0.5": (t, th)}),
+            cf.plot_libration_vs_speed({"closed": (np.array([0.4, 0.5]), np.array([0.2, 0.27]))},
+                                       {"sim": (table["speed"], table["amplitude"])}, 3206.0, 1000.0, 1000.0),
+            cf.plot_pause(r["runs"], r["runs"], {"plain": (t, th)}, {"plain": r["free"]}),
+            cf.plot_climb(r["runs"], (t, th))]
+    assert all(isinstance(f, Figure) for f in figs) and dict(matplotlib.rcParams) == before
+    ex = climber_explorer(MAST, speed=0.5, N=2, ramp=0.0)
+    assert ex.result() is not None and ex.output.outputs and "mother" in ex.status.value
+    ex.controls["ramp"].value = 2000.0
+    ex.controls["speed"].value = 1.0  # ramps longer than the transit allows: a clear status, no figure
+    assert "invalid setting" in ex.status.value and not ex.output.outputs
