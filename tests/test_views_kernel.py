@@ -34,10 +34,12 @@ BUILDS = {
     "s0_n_explorer": "tv.s0_n_explorer({kind!r}, params=tl.MAST_6, S0=S0[{i} % 3], t_end=200.0)",
     "full_explorer": "tv.full_explorer(params=tl.MAST_6, S0=S0[{i} % 3], t_end=200.0, plot={kind!r})",
     "study_explorer": "tv.study_explorer({kind!r}, S0=S0[{i} % 3], t_end=200.0)",
+    "elastic_explorer": "tv.elastic_explorer(S0=S0[{i} % 3], N=6, t_end=200.0)",
 }
 KINDS = {"s0_n_explorer": ["stroboscopic", "trajectories", "arc_length", "tension", "crossings", "escape"],
          "full_explorer": ["overview", "arc_length", "trajectories"],
-         "study_explorer": ["trajectories", "tension", "crossings", "escape"]}
+         "study_explorer": ["trajectories", "tension", "crossings", "escape"],
+         "elastic_explorer": ["overview"]}
 #: the old path, for the control: the checks must see its capture
 CONTROL = "import ipywidgets\nipywidgets.interactive(lambda x: print(x), x=1)"
 

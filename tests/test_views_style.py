@@ -20,6 +20,7 @@ from matplotlib.text import Text  # noqa: E402
 import tetherlib as tl  # noqa: E402
 import tetherlib.views as tv  # noqa: E402
 from tetherlib.analysis import checks as rc  # noqa: E402
+from tetherlib.analysis import elastic as el  # noqa: E402
 from tetherlib.analysis import closed_forms as st  # noqa: E402
 from tetherlib.analysis.sweeps import sweep  # noqa: E402
 
@@ -44,7 +45,17 @@ def kinds(runs):
     t, ang = st.libration_run(tl.MAST_6.with_(gravity="linear"), 0.02, 6000.0)
     s = np.linspace(560.0, 640.0, 50)
     curves = {"rigid radial, N = 6": (s, st.escape_arrival_time(tl.MAST_6, s))}
+    e6 = tl.simulate(tl.MAST_6.with_(tether="elastic"), 600.0)
+    limit = el.rigid_limit(tl.MAST_6.with_(tether="elastic"), 650.0, [1e3, 1e4, 1e5, 1e6], t_end=300.0)
+    vs_ea = {"N = 6, S0 = 650 m": np.array([(1e4, 1440.1), (1e5, 1440.2)],
+                                           dtype=[("EA", "f8"), ("t_within_100m", "f8")])}
+    twins = {"rigid": el.twin_divergence(tl.MAST_6, 650.0, t_end=300.0)}
     return {
+        "slack_map": lambda: tv.plot_slack_map(e6),
+        "energy_budget": lambda: tv.plot_energy_budget(e6),
+        "rigid_limit": lambda: tv.plot_rigid_limit(limit),
+        "times_vs_EA": lambda: tv.plot_times_vs_EA(vs_ea, rigid={"N = 6, S0 = 650 m": 1439.9}),
+        "divergence": lambda: tv.plot_divergence(twins),
         "stroboscopic": lambda: tv.stroboscopic(r21),
         "trajectories": lambda: tv.trajectories(r21),
         "compare_trajectories": lambda: tv.compare_trajectories({"N = 21": r21, "N = 6": r6}),

@@ -136,8 +136,10 @@ def stiff_limit_crossings(params: TetherParams, S0: float, n: int = 10, t_end: f
 # -- predictability -------------------------------------------------------------------------
 
 def twin_divergence(params: TetherParams, S0: float, t_end: float, eps: float = 1e-9,
-                    dt_out: float = 10.0, **kwargs) -> dict:
+                    dt_out: float = 10.0, base: SimulationResult | None = None, **kwargs) -> dict:
     """Two runs, the second with the subsatellite displaced along-track by ``eps`` m at t = 0.
+
+    ``base``: the unperturbed run if it exists already (same params, S0, t_end and dt_out).
 
     Returns ``t`` (s), ``d`` (m, the largest distance between corresponding bodies at each common
     output time, until either run ends), ``lyapunov`` (1/s: the slope of ln d fitted where d has
@@ -145,7 +147,7 @@ def twin_divergence(params: TetherParams, S0: float, t_end: float, eps: float = 
     ``e_folding`` (s, 1/lyapunov), ``horizon`` (s: the first time d exceeds 1 m, after which a
     figure is a sample of the motion rather than a prediction; None if never) and the two results.
     """
-    a, _ = run(params, S0, t_end=t_end, dt_out=dt_out, **kwargs)
+    a = base if base is not None else run(params, S0, t_end=t_end, dt_out=dt_out, **kwargs)[0]
     Y0 = straight_state(params, S0)
     N = params.n_particles
     Y0[N - 1, 1] += eps
@@ -183,3 +185,22 @@ def setting_spread(params: TetherParams, S0: float, settings: dict, t_end: float
     dt = [("setting", "U24"), ("end", "U12"), ("arrival", "f8"), ("t_within_100m", "f8"),
           ("crossings", "i8"), ("energy_drift", "f8"), ("wall_time", "f8")]
     return np.array(rows, dtype=dt)
+
+
+def _run_job(job):
+    params, S0, kwargs = job
+    return run(params, S0, **kwargs)
+
+
+def run_all(jobs, workers: int = 2) -> list[tuple[SimulationResult, str]]:
+    """``run(params, S0, **kwargs)`` for every job ``(params, S0, kwargs)`` on a process pool
+    (``workers`` processes; 1: in this process), results in the order of ``jobs``."""
+    jobs = list(jobs)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers={workers!r} must be an integer >= 1")
+    if workers == 1 or len(jobs) < 2:
+        return [_run_job(j) for j in jobs]
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        return list(pool.map(_run_job, jobs))

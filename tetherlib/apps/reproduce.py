@@ -120,8 +120,10 @@ def plans(paths: list[Path], overrides: dict, fig_dir: Path) -> dict:
 def failure(err: BaseException, path: Path) -> str:
     """One line on a failed notebook: the exception's name and message and the cell that raised."""
     ename = getattr(err, "ename", None)
-    if ename:  # papermill's PapermillExecutionError carries the cell's exception
+    if ename:  # papermill's PapermillExecutionError and nbclient's CellExecutionError carry it
         source = getattr(err, "source", "") or ""
+        if not source and str(err).count("------------------") >= 2:  # nbclient quotes the cell
+            source = str(err).split("------------------")[1].strip("\n")
         lines = [line for line in source.splitlines() if line.strip()]
         index = getattr(err, "cell_index", "?")
         try:  # the index in the notebook as stored, not counting the injected-parameters cell
@@ -204,10 +206,19 @@ def run(args) -> int:
             print(f"{path.name}: {planned[path]}")
         return 0
     if args.inplace:
+        failed = []
         for path in tqdm(paths, desc="notebooks", unit="nb"):
             t0 = time.perf_counter()
-            execute_inplace(path, args.timeout)
+            try:
+                execute_inplace(path, args.timeout)
+            except Exception as err:  # noqa: BLE001 -- report the cell, keep going, leave the file as it was
+                failed.append(path.name)
+                tqdm.write(f"{path.name}: FAILED: {failure(err, path)} (not written)")
+                continue
             print(f"{path.name}: {time.perf_counter() - t0:.1f} s", flush=True)
+        if failed:
+            print(f"tetherlib reproduce: {len(failed)} notebook(s) failed: {', '.join(failed)}", file=sys.stderr)
+            return 1
         return 0
 
     import papermill

@@ -6,11 +6,17 @@
 - the paper's figures: :func:`stroboscopic`, :func:`trajectories`, :func:`compare_trajectories`,
   :func:`arc_length`, :func:`overview` (:mod:`.paper_figures`), :func:`write_animation`;
 - the studies' figures: ``plot_*`` (:mod:`.study_figures`);
+- the elastic tether's figures (:mod:`.elastic_figures`) and explorer :func:`elastic_explorer`;
+- the driven crawler's figures (:mod:`.climber_figures`) and explorer :func:`climber_explorer`;
 - explorers: :func:`s0_n_explorer`, :func:`full_explorer`, :func:`study_explorer`
   (:mod:`.widgets`), built on :class:`Explorer` (:mod:`.explorer`);
 - :func:`about` for a notebook's About cell.
 """
 from .about import about, versions
+from .elastic_figures import (plot_divergence, plot_energy_budget, plot_rigid_limit, plot_slack_map,
+                              plot_times_vs_EA)
+from .climber_widgets import climber_explorer
+from .elastic_widgets import elastic_explorer
 from .animation import write_animation
 from .explorer import HINT, RUNS, Explorer, hint_only
 from .frames import snapshot_indices, time_marks, x_stretch
@@ -26,4 +32,6 @@ __all__ = ["about", "versions", "write_animation", "HINT", "RUNS", "Explorer", "
            "stroboscopic", "trajectories", "plot_convergence", "plot_crossing_maps", "plot_escape",
            "plot_invariant_drifts", "plot_libration", "plot_tension_map", "plot_tolerance",
            "plot_trajectories", "plot_transit_sweep", "BODIES", "BODY_COLORS", "RUN_COLORS",
-           "save_figure", "PLOTS", "VIEWS", "full_explorer", "s0_n_explorer", "study_explorer"]
+           "save_figure", "PLOTS", "VIEWS", "full_explorer", "s0_n_explorer", "study_explorer",
+           "plot_divergence", "plot_energy_budget", "plot_rigid_limit", "plot_slack_map", "plot_times_vs_EA",
+           "elastic_explorer", "climber_explorer"]
