@@ -41,14 +41,16 @@ PARAM_FIELDS = tuple(f.name for f in fields(TetherParams) if f.init)
 RUN_FIELDS = {"S0": None, "t_end": opt.T_END, "dt_out": 50.0, "rtol": opt.RTOL, "atol": opt.ATOL}
 #: version of the record layout (the keys a record holds and how values are written); bump it
 #: when they change. 3: null, never NaN, for missing numbers; non-finite results named in error
-RECORD_LAYOUT = 3
+RECORD_LAYOUT = 4
 #: default limit on the number of cases of one grid (``max_cases``)
 MAX_CASES = 100_000
 #: (name, numpy dtype) of every column of the result table, case fields first
 OUTPUT_COLUMNS = [
     ("end", "U12"), ("arrival_time", "f8"), ("t_final", "f8"), ("n_crossings", "i8"),
     ("energy_drift", "f8"), ("angular_momentum_drift", "f8"), ("max_residual", "f8"),
-    ("min_tension", "f8"), ("neutral_point", "f8"), ("t_within_100m", "f8"), ("wall_time", "f8"), ("error", "U200"),
+    ("min_tension", "f8"), ("neutral_point", "f8"), ("t_within_100m", "f8"), ("drive_work", "f8"),
+    ("max_drive_force", "f8"), ("friction_loss", "f8"), ("dissipated", "f8"), ("wall_time", "f8"),
+    ("error", "U200"),
 ]
 _DEFAULTS = TetherParams().as_dict()
 
@@ -147,7 +149,9 @@ def run_case(case: dict) -> dict:
                t_final=float(res.t_final), n_crossings=int(res.n_crossings),
                energy_drift=float(res.energy_drift),
                angular_momentum_drift=float(res.angular_momentum_drift),
-               max_residual=float(res.max_residual), min_tension=float(res.min_tension))
+               max_residual=float(res.max_residual), min_tension=float(res.min_tension),
+               drive_work=float(res.drive_work[-1]), max_drive_force=float(res.max_drive_force),
+               friction_loss=float(res.friction_loss[-1]), dissipated=float(res.dissipated[-1]))
     # first time within 100 m of the end body the crawler heads for: well-conditioned where the
     # arrival itself is not (the late phase near an end body is chaotic)
     rec["t_within_100m"] = None

@@ -176,6 +176,9 @@ def scipy_simulate(params: TetherParams, S0: float, t_end: float, *, rhs_factory
     SimulationError
         solve_ivp failed; ``err.result`` holds the partial result.
     """
+    if params.drive != "none" or params.tether != "rigid":
+        raise ValueError(f"scipy_simulate drives the rigid tether's free crawler only (params.drive="
+                         f"{params.drive!r}, params.tether={params.tether!r}): use tetherlib.simulate")
     S0 = check_s0(params, S0)
     if not (t_end > 0 and math.isfinite(t_end)):
         raise ValueError(f"t_end={t_end!r} must be a finite time > 0 s")
