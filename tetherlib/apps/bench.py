@@ -34,10 +34,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from-json", default=None, metavar="PATH",
                         help="do not measure: format the results saved by an earlier --json run")
     parser.add_argument("--no-fresh-compile", action="store_true", help="skip the empty-cache compile measurement")
+    parser.add_argument("--elastic-big-t", type=float, default=None, metavar="S",
+                        help="length of the elastic N=1001 run, s (default: that of the rigid one, 1000 s; "
+                             "it takes ~20 min on 2 cores)")
 
 
 def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None = None,
-            fresh: bool = True) -> dict:
+            fresh: bool = True, elastic_big_t: float | None = None) -> dict:
     """Every measurement of the benchmark, as one dict (what ``--json`` prints)."""
     from .costs import elastic_costs, memory_cost, production_run, rhs_costs, scipy_run, startup_costs
 
@@ -45,6 +48,7 @@ def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None
     reps = reps or (1 if quick else 3)
     dense_reps = dense_reps or reps
     load0 = os.getloadavg()
+    cfg = dict(cfg, t_big_elastic=cfg["t_big"] if elastic_big_t is None else float(elastic_big_t))
     out = {"machine": {"cpu_count": os.cpu_count(), "usable_cores": len(os.sched_getaffinity(0)),
                        "python": sys.version.split()[0], "load_avg_start": load0},
            "config": dict(cfg, reps=reps, dense_reps=dense_reps, quick=quick)}
@@ -226,8 +230,11 @@ def run(args) -> int:
                   file=sys.stderr)
             return 2
     else:
+        if args.elastic_big_t is not None and not args.elastic_big_t > 0:
+            print(f"tetherlib bench: error: --elastic-big-t={args.elastic_big_t} must be > 0", file=sys.stderr)
+            return 2
         m = measure(quick=args.quick, reps=args.reps, dense_reps=args.dense_reps,
-                    fresh=not args.no_fresh_compile)
+                    fresh=not args.no_fresh_compile, elastic_big_t=args.elastic_big_t)
     print(json.dumps(m) if args.json else markdown(m) if args.markdown else report(m))
     return 0
 

@@ -173,9 +173,9 @@ def elastic_costs(cfg: dict, reps: int) -> dict:
     el = MAST.with_(tether="elastic", axial_stiffness=5e4)
     production_run(101, 650.0, 1.0, 1, params=el)  # load or compile the Verlet kernels first
     out["runs"]["elastic_EA5e4_N101_S600_end"] = production_run(101, 600.0, cfg["t_end"], 1, params=el)
-    nb = cfg["n_big"]
-    out["runs"][f"elastic_EA5e4_N{nb}_S650_t{cfg['t_big']:g}"] = production_run(
-        nb, 650.0, cfg["t_big"], 1, params=el.with_(n_particles=nb))
+    nb, tb = cfg["n_big"], cfg.get("t_big_elastic", cfg["t_big"])
+    out["runs"][f"elastic_EA5e4_N{nb}_S650_t{tb:g}"] = production_run(
+        nb, 650.0, tb, 1, params=el.with_(n_particles=nb))
     for EA in cfg["EAs"]:
         r = production_run(101, 650.0, cfg["t_ea"], 1, params=el.with_(axial_stiffness=float(EA)))
         out["vs_EA"].append({"EA": float(EA), "wall_s": r["wall_s"]["median"], "steps": r["steps"],
