@@ -17,8 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
-from . import drive, elastic, rigid, rigid_drive
-from .system import DRIVE_NONE, DRIVE_SPEED, TETHER_ELASTIC
+from . import drive, elastic, elastic_drive, rigid, rigid_drive
+from .system import ACC_DISSIPATED, DRIVE_NONE, DRIVE_SPEED, TETHER_ELASTIC
 
 
 @njit(cache=True)
@@ -34,7 +34,18 @@ def _rigid_accel(t, pos, vel, k, sys, acc):
 def rhs(t, Y, F, k, sys):
     """Time derivative of the state Y (shape (2M + n_acc, 2)) at time t (s) into F."""
     if sys.tether == TETHER_ELASTIC:
-        elastic.rhs(t, Y, F, k, sys)
+        if sys.drive == DRIVE_NONE or k == 0:
+            elastic.rhs(t, Y, F, k, sys)
+            if sys.drive != DRIVE_NONE:  # a driven run without a crawler on a string: the clock
+                drive.accumulate(Y, F, k, sys)
+            return
+        M = sys.minv.shape[0]
+        F[:M] = Y[M:2 * M]
+        F[2 * M:] = 0.0
+        power = elastic_drive.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
+        drive.accumulate(Y, F, k, sys)
+        if F.shape[0] > 2 * M + ACC_DISSIPATED[0]:
+            F[2 * M + ACC_DISSIPATED[0], ACC_DISSIPATED[1]] = power
         return
     M = sys.minv.shape[0]
     F[:M] = Y[M:2 * M]
@@ -71,6 +82,8 @@ def crawler_sigma(pos, k, sys):
 def residual(Y, k, sys):
     """Largest constraint violation of the positions in Y, m."""
     if sys.tether == TETHER_ELASTIC:
+        if sys.drive == DRIVE_SPEED and drive.has_clock(Y, sys):
+            return elastic_drive.residual(drive.clock(Y, sys), Y[:sys.minv.shape[0]], k, sys)
         return elastic.residual(Y[:sys.minv.shape[0]], k)
     if sys.drive == DRIVE_SPEED and drive.has_clock(Y, sys):
         return rigid_drive.residual(drive.clock(Y, sys), Y[:sys.minv.shape[0]], k, sys)
@@ -85,6 +98,8 @@ def restore(Y, k, sys, tol):
     """
     M = sys.minv.shape[0]
     if sys.tether == TETHER_ELASTIC:
+        if sys.drive == DRIVE_SPEED and drive.has_clock(Y, sys):
+            return elastic_drive.restore(Y[:M], Y[M:2 * M], k, sys, drive.clock(Y, sys), tol, 5)
         return elastic.restore(Y[:M], Y[M:2 * M], k, sys, tol, 5)
     if sys.drive == DRIVE_SPEED and drive.has_clock(Y, sys):
         t = drive.clock(Y, sys)
@@ -134,8 +149,11 @@ def drive_forces(ts, Ys, ks, sys, force, friction):
     acc = np.zeros((M, 2))
     for i in range(Ys.shape[0]):
         force[i] = friction[i] = 0.0
-        if sys.drive == DRIVE_NONE or ks[i] == 0 or sys.tether == TETHER_ELASTIC:
+        if sys.drive == DRIVE_NONE or ks[i] == 0:
             continue
-        rigid_drive.accel(ts[i], Ys[i, :M], Ys[i, M:2 * M], ks[i], sys, acc)
+        if sys.tether == TETHER_ELASTIC:
+            elastic_drive.accel(ts[i], Ys[i, :M], Ys[i, M:2 * M], ks[i], sys, acc)
+        else:
+            rigid_drive.accel(ts[i], Ys[i, :M], Ys[i, M:2 * M], ks[i], sys, acc)
         force[i] = sys.lam[M - 1]
         friction[i] = sys.lam[M]

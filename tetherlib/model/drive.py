@@ -83,8 +83,6 @@ def check_fields(p) -> dict:
         if p.crossing != "elastic":
             raise ValueError(f"crossing={p.crossing!r} with the speed drive: a driven crawler keeps its prescribed "
                              "speed across a joint (the speed-keeping impulse); leave crossing='elastic'")
-    if drive != "none" and getattr(p, "tether", "rigid") != "rigid":
-        raise ValueError(f"drive={drive!r} with tether={p.tether!r}: the drive is wired for the rigid tether only so far")
     return out
 
 

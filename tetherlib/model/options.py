@@ -74,20 +74,25 @@ METHODS = {
 }
 
 
-def default_method(tether: str) -> str:
-    """The integrator a tether model runs with by default (``docs/model.md``, integration)."""
-    return "verlet" if tether == "elastic" else "dop853"
+def default_method(tether: str, drive: str = "none") -> str:
+    """The integrator a tether model runs with by default (``docs/model.md``, integration): Verlet
+    for the free crawler on the elastic tether, DOP853 otherwise (the drive's rows need it)."""
+    return "verlet" if tether == "elastic" and drive == "none" else "dop853"
 
 
 def check_method(params, method: str | None) -> str:
     """The integrator for ``params`` (None: its default); ValueError for one that does not apply."""
+    drive = getattr(params, "drive", "none")
     if method is None:
-        return default_method(params.tether)
+        return default_method(params.tether, drive)
     if method not in METHODS:
         raise ValueError(f"method={method!r} is not allowed; choose one of {', '.join(map(repr, METHODS))}")
     if method == "verlet" and params.tether != "elastic":
         raise ValueError("method='verlet' integrates the elastic tether only; the rigid one has "
                          "constraints on every string: use method='dop853'")
+    if method == "verlet" and drive != "none":
+        raise ValueError(f"method='verlet' integrates the free crawler only (drive={drive!r}): the "
+                         "drive's rows are integrated with method='dop853'")
     return method
 
 
