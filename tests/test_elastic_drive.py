@@ -41,3 +41,25 @@ def test_driven_elastic_runs_on_dop853():
     assert opt.check_method(p.with_(drive=None, drive_speed=None), None) == "verlet"
     with pytest.raises(ValueError, match="method='verlet' integrates the free crawler only"):
         tl.simulate(p, 600.0, t_end=10.0, method="verlet")
+
+
+def test_crossing_keeps_the_material_speed_and_the_balance():
+    # the profile prescribes the material coordinate: past joint J the crawler slides along the
+    # new string at sdot_p l_new / Lc relative to particle J (l_new its stretched or slack length)
+    p = tl.MAST_6.with_(tether="elastic", drive_speed=-0.5)
+    r = tl.simulate(p, 1000.0, rtol=1e-11, atol=1e-9, dt_out=50.0)
+    assert r.end == "mother" and len(r.crossings) == 4
+    N, Lc = p.n_particles, p.string_length
+    pos, vel = r.Y[:, :N + 1], r.Y[:, N + 1:2 * N + 2]
+    ratios = []
+    for c in r.crossings:
+        i = np.flatnonzero(r.t == c["t"])[-1]  # the sample after the crossing
+        J = c["joint"]
+        d = pos[i, J] - pos[i, J - 1]  # descending: the new string ends at J
+        ell = np.linalg.norm(d)
+        rel = vel[i, N] - vel[i, J]
+        assert np.allclose(rel, -0.5 * d / Lc, rtol=0.0, atol=1e-12)
+        ratios.append(ell / Lc)
+    assert max(abs(x - 1.0) for x in ratios) > 1e-6  # the strings' lengths differ from Lc
+    # crossing with the rigid string's speed instead left ~3e-5 of the energy scale unbooked
+    assert r.energy_drift < 1e-7

@@ -223,6 +223,10 @@ def speed_crossing(t, pos, vel, J, forward, sys):
     det = k00 * k11 - k01 * k10
     sdot = profile(t, sys.drive_par)[1]
     status = CROSSED if (sdot > 0.0 if forward else sdot < 0.0) else STUCK
+    if sys.tether == TETHER_ELASTIC:
+        # the profile prescribes the material coordinate: on a string of length l the crawler
+        # slides past the joint at sdot_p l / Lc (the rate of chi = 0 at u = 0 or 1)
+        sdot *= math.hypot(pos[new, 0] - pos[new - 1, 0], pos[new, 1] - pos[new - 1, 1]) / sys.Lc
     rx = sdot * ex - (vel[N, 0] - vel[J, 0])
     ry = sdot * ey - (vel[N, 1] - vel[J, 1])
     px = (k11 * rx - k01 * ry) / det
