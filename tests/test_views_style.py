@@ -181,6 +181,8 @@ def test_plot_functions_draw_into_given_axes(runs):
     r = runs["N = 6"]
     for draw in (lambda ax: tv.trajectories(r, ax=ax), lambda ax: tv.arc_length(r, ax=ax),
                  lambda ax: tv.plot_tension_map(r, ax=ax), lambda ax: tv.plot_trajectories({"a": r}, ax=ax)):
-        fig, ax = plt.subplots()
+        # the module's figures stay open for the other checks: no open-figure warning for them
+        with matplotlib.rc_context({"figure.max_open_warning": 0}):
+            fig, ax = plt.subplots()
         assert draw(ax) is fig
         plt.close(fig)
