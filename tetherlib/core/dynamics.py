@@ -40,19 +40,33 @@ def rhs(t, Y, F, k, sys):
                 drive.accumulate(Y, F, k, sys)
             return
         M = sys.minv.shape[0]
-        F[:M] = Y[M:2 * M]
-        F[2 * M:] = 0.0
+        _velocities(Y, F, M)
         power = elastic_drive.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
         drive.accumulate(Y, F, k, sys)
         if F.shape[0] > 2 * M + ACC_DISSIPATED[0]:
             F[2 * M + ACC_DISSIPATED[0], ACC_DISSIPATED[1]] = power
         return
     M = sys.minv.shape[0]
-    F[:M] = Y[M:2 * M]
-    F[2 * M:] = 0.0
-    _rigid_accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
-    if sys.drive != DRIVE_NONE:
-        drive.accumulate(Y, F, k, sys)
+    _velocities(Y, F, M)
+    if sys.drive == DRIVE_NONE or k == 0:  # (as _rigid_accel, one call less on the hot path)
+        rigid.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
+        if sys.drive != DRIVE_NONE:
+            drive.accumulate(Y, F, k, sys)
+        return
+    rigid_drive.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
+    drive.accumulate(Y, F, k, sys)
+
+
+@njit(cache=True)
+def _velocities(Y, F, M):
+    # dq/dt = v, and zero rates for the accumulator rows; explicit loops: numba's slice
+    # assignment costs as much as the rest of the wrapper at N ~ 100
+    for i in range(M):
+        F[i, 0] = Y[M + i, 0]
+        F[i, 1] = Y[M + i, 1]
+    for i in range(2 * M, F.shape[0]):
+        F[i, 0] = 0.0
+        F[i, 1] = 0.0
 
 
 @njit(cache=True)

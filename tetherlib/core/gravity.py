@@ -25,14 +25,14 @@ def exact_difference(X, Y, mu, R0):
 
 
 @njit(cache=True)
-def applied_accel(pos, vel, sys, out):
-    """Acceleration of every body (M, 2) under gravity and the frame's inertial terms, m/s^2."""
-    n, mu, R0 = sys.n, sys.mu, sys.R0
+def applied(pos, vel, n, mu, R0, gravity, out):
+    """Acceleration of every body (M, 2) under gravity (code ``gravity``) and the frame's inertial
+    terms, m/s^2; n the mean motion (rad/s), mu (m^3/s^2), R0 the reference radius (m)."""
     n2 = n * n
     for i in range(pos.shape[0]):
         X = pos[i, 0]
         Y = pos[i, 1]
-        if sys.gravity == GRAV_EXACT:
+        if gravity == GRAV_EXACT:
             gx, gy = exact_difference(X, Y, mu, R0)
             ax = gx + n2 * X
             ay = gy + n2 * Y
@@ -41,6 +41,12 @@ def applied_accel(pos, vel, sys, out):
             ay = 0.0
         out[i, 0] = ax + 2.0 * n * vel[i, 1]
         out[i, 1] = ay - 2.0 * n * vel[i, 0]
+
+
+@njit(cache=True)
+def applied_accel(pos, vel, sys, out):
+    """:func:`applied` with the scalars of ``sys``."""
+    applied(pos, vel, sys.n, sys.mu, sys.R0, sys.gravity, out)
 
 
 @njit(cache=True)

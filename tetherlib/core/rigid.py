@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from .geometry import crawler_gradients
-from .gravity import applied_accel
+from .gravity import applied
 
 
 @njit(cache=True)
@@ -134,7 +134,8 @@ def accel(t, pos, vel, k, sys, acc):
     ns = N - 1
     minv, lam, ws = sys.minv, sys.lam, sys.ws
     diag, off, bvec, cp, x2 = ws[0], ws[1], ws[2], ws[3], ws[4]
-    applied_accel(pos, vel, sys, acc)
+    # the scalars, not the System: passing the tuple down costs ~10 % of a call at N ~ 100
+    applied(pos, vel, sys.n, sys.mu, sys.R0, sys.gravity, acc)
     if k == 0:
         acc[N, 0] = 0.0
         acc[N, 1] = 0.0
