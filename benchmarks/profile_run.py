@@ -5,9 +5,9 @@
 
 The run's wall time is split into (a) the integrator's calls (``integrate_segment``, timed by
 wrapping it), of which (b) the RHS part is estimated as evaluations x the cost of one RHS in a
-compiled loop (``tetherlib.costs``), and (c) everything outside the integrator (set-up, crossing
-maps, diagnostics, the result object). ``--integrator`` loads another copy of
-``tetherlib/integrator.py`` (e.g. with a patch applied; its relative imports must be made
+compiled loop (``tetherlib.apps.costs``), and (c) everything outside the integrator (set-up,
+crossing maps, diagnostics, the result object). ``--integrator`` loads another copy of
+``tetherlib/core/integrator.py`` (e.g. with a patch applied; its relative imports must be made
 absolute) and runs it in place of the package's, alternating with it, so both are timed in the
 same conditions.
 """
@@ -21,10 +21,10 @@ import time
 from pathlib import Path
 
 import tetherlib as tl
-from tetherlib import costs
-from tetherlib import integrator as pkg_integrator
+from tetherlib.apps import costs
+from tetherlib.core import integrator as pkg_integrator
 
-SIM = sys.modules["tetherlib.simulate"]  # the package attribute ``simulate`` is the function
+PACKAGE_SEGMENT = pkg_integrator.integrate_segment  # simulate looks it up on the module per call
 
 
 def _load(path: str):
@@ -51,7 +51,7 @@ def profile(mod, params, S0, t_end, reps):
         spent["t"] += time.perf_counter() - t0
         return out
 
-    SIM.integrate_segment = timed
+    pkg_integrator.integrate_segment = timed
     rows = []
     try:
         for _ in range(reps):
@@ -60,7 +60,7 @@ def profile(mod, params, S0, t_end, reps):
             r = tl.simulate(params, S0, t_end=t_end)
             rows.append((time.perf_counter() - t0, spent["t"], r))
     finally:
-        SIM.integrate_segment = pkg_integrator.integrate_segment
+        pkg_integrator.integrate_segment = PACKAGE_SEGMENT
     return rows
 
 
