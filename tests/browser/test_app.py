@@ -72,6 +72,17 @@ def test_explorer_app_redraws_on_s0_and_n_and_stops_on_ctrl_c(app, page):
     screenshot(page, "app_changed")
     assert external(page.context.requests, {app["port"]}) == []
 
+    # the tabs beyond the paper: each simulates when first opened and shows its own figure
+    for title, name in (("slack tether", "app_elastic"), ("driven climber", "app_climber")):
+        page.get_by_role("tab", name=title).click()
+        panel = page.locator(".widget-tab-contents > .widget-vbox:visible, .lm-TabPanel-stackedPanel > .widget-vbox:visible").first
+        img = panel.locator(".widget-output img")
+        img.wait_for(state="visible", timeout=240_000)
+        assert img.evaluate("i => i.complete && i.naturalWidth > 0")
+        assert "invalid setting" not in panel.inner_text() and "failed" not in panel.inner_text()
+        assert not error_texts(page), error_texts(page)
+        screenshot(page, name)
+
     page.close()
     survivors = stop(app["proc"], sig=signal.SIGINT)  # what Ctrl-C in the terminal sends
     assert app["proc"].returncode == 0, app["log"].read_text()[-2000:]

@@ -29,25 +29,53 @@ ANIMATION_ENV = "TETHERLIB_APP_ANIMATION"
 HOST = "127.0.0.1"
 
 
+#: the app's tabs: title and the explorer it shows (the first one is built and run at start)
+TABS = ("the paper's model", "slack tether", "driven climber")
+
+
 def explorer(**options):
-    """The explorer the app shows: S0, N, crossing, lumping and gravity controls over the overview.
+    """The explorers the app shows, one tab each (:data:`TABS`).
+
+    The first tab is the paper's model: S0, N, crossing, lumping and gravity over the overview
+    (:func:`tetherlib.views.full_explorer`). The second the elastic, tension-only tether: S0, N, EA
+    and zeta (:func:`tetherlib.views.elastic_explorer`, few particles: an elastic run needs steps of
+    ~1e-3 s). The third a speed-driven climber's transit: speed, direction, ramps, a pause and N,
+    with the rigid closed form (:func:`tetherlib.views.climber_explorer`). A tab simulates when it is
+    first opened, so the app starts as fast as the first one alone.
 
     Parameters
     ----------
     **options
-        Passed to the views' explorer (e.g. ``S0``, ``params``, ``s0_range``, and further controls
-        as the tether models and drives land). ``animation_path`` defaults to ``$TETHERLIB_APP_ANIMATION``
-        or a GIF in the temporary folder.
+        Passed to the first tab's explorer (e.g. ``S0``, ``params``, ``s0_range``).
+        ``animation_path`` defaults to ``$TETHERLIB_APP_ANIMATION`` or a GIF in the temporary folder.
 
     Returns
     -------
-    ipywidgets.Widget
+    ipywidgets.Tab
     """
-    from ..views.widgets import full_explorer
+    # imported here: the CLI that starts the server never needs the widgets or matplotlib
+    import ipywidgets as W
+
+    from ..views import climber_explorer, elastic_explorer, full_explorer
 
     default = os.environ.get(ANIMATION_ENV) or str(Path(tempfile.gettempdir()) / "tetherlib_explorer.gif")
     options.setdefault("animation_path", default)
-    return full_explorer(**options)
+    boxes = [full_explorer(**options), elastic_explorer(run=False), climber_explorer(run=False)]
+    for box in boxes[1:]:
+        box.status.value = "<i>opens with a first run when this tab is selected</i>"
+    tabs = W.Tab(children=boxes)
+    for i, title in enumerate(TABS):
+        tabs.set_title(i, title)
+    drawn = {0}
+
+    def first_draw(change) -> None:
+        i = change["new"]
+        if i is not None and i not in drawn:
+            drawn.add(i)
+            boxes[i].redraw()
+
+    tabs.observe(first_draw, names="selected_index")
+    return tabs
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

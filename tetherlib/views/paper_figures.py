@@ -216,6 +216,8 @@ def overview(result: SimulationResult, n_frames: int = 9, stretch: float | None 
     """
     if axes is None:
         fig = plt.figure(figsize=(10.0, 9.4), dpi=DPI, layout="constrained")
+        # room between the colour bar's label and the trajectories' z label beside it
+        fig.get_layout_engine().set(wspace=0.08)
         grid = fig.subplot_mosaic([["strob", "traj"], ["s", "s"]], height_ratios=[2.1, 1.0])
         axes = (grid["strob"], grid["traj"], grid["s"])
     stretch = x_stretch(result) if stretch is None else float(stretch)
