@@ -57,6 +57,19 @@ def tether_mobility(pos, J, sys):
 
 
 @njit(cache=True)
+def contact_matrix(pos, J, sys):
+    """K = W + I / m_c, how the crawler's velocity relative to particle J answers an internal
+    impulse between them (W: :func:`tether_mobility`), as (k00, k01, k10, k11, det K), s/kg."""
+    W = tether_mobility(pos, J, sys)
+    mci = sys.minv[pos.shape[0] - 1]
+    k00 = W[0, 0] + mci
+    k01 = W[0, 1]
+    k10 = W[1, 0]
+    k11 = W[1, 1] + mci
+    return k00, k01, k10, k11, k00 * k11 - k01 * k10
+
+
+@njit(cache=True)
 def impulse_crossing(pos, vel, J, forward, sys):
     """Apply the elastic or plastic crossing impulse (``sys.crossing``) at joint J in place.
 
@@ -66,13 +79,8 @@ def impulse_crossing(pos, vel, J, forward, sys):
     N = pos.shape[0] - 1
     minv = sys.minv
     old, new, ex, ey = joint_geometry(pos, J, forward)
-    W = tether_mobility(pos, J, sys)
     mci = minv[N]
-    k00 = W[0, 0] + mci
-    k01 = W[0, 1]
-    k10 = W[1, 0]
-    k11 = W[1, 1] + mci
-    det = k00 * k11 - k01 * k10
+    k00, k01, k10, k11, det = contact_matrix(pos, J, sys)
     # K^-1 (K is symmetric positive definite)
     i00 = k11 / det
     i01 = -k01 / det
@@ -214,13 +222,8 @@ def speed_crossing(t, pos, vel, J, forward, sys):
     N = pos.shape[0] - 1
     minv = sys.minv
     old, new, ex, ey = joint_geometry(pos, J, forward)
-    W = tether_mobility(pos, J, sys)
     mci = minv[N]
-    k00 = W[0, 0] + mci
-    k01 = W[0, 1]
-    k10 = W[1, 0]
-    k11 = W[1, 1] + mci
-    det = k00 * k11 - k01 * k10
+    k00, k01, k10, k11, det = contact_matrix(pos, J, sys)
     sdot = profile(t, sys.drive_par)[1]
     status = CROSSED if (sdot > 0.0 if forward else sdot < 0.0) else STUCK
     if sys.tether == TETHER_ELASTIC:

@@ -23,7 +23,7 @@ import math
 
 from numba import njit
 
-from .geometry import crawler_gradients
+from .geometry import crawler_gamma, crawler_gradients
 from .gravity import applied_accel
 from .system import ACC_DISSIPATED
 
@@ -76,13 +76,9 @@ def crawler_constraint(pos, vel, k, sys, acc):
     N = pos.shape[0] - 1
     minv = sys.minv
     gcx, gcy, gkx, gky, gmx, gmy = crawler_gradients(pos, k, N)
-    ddx = vel[k, 0] - vel[k - 1, 0]
-    ddy = vel[k, 1] - vel[k - 1, 1]
-    dwx = vel[N, 0] - vel[k - 1, 0]
-    dwy = vel[N, 1] - vel[k - 1, 1]
     ja = (gcx * acc[N, 0] + gcy * acc[N, 1] + gkx * acc[k, 0] + gky * acc[k, 1]
           + gmx * acc[k - 1, 0] + gmy * acc[k - 1, 1])
-    gamma = -2.0 * (ddx * dwy - ddy * dwx)
+    gamma = crawler_gamma(vel, k, N)
     corner = (minv[N] * (gcx * gcx + gcy * gcy) + minv[k] * (gkx * gkx + gky * gky)
               + minv[k - 1] * (gmx * gmx + gmy * gmy))
     lam = (gamma - ja) / corner

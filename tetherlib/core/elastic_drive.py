@@ -15,20 +15,10 @@ import math
 from numba import njit
 
 from . import drive, elastic
-from .geometry import crawler_gradients
+from .geometry import crawler_gamma, crawler_gradients
 from .gravity import applied_accel
 from .rigid_drive import apply_row, corner, row_times
 from .system import DRIVE_SPEED
-
-
-@njit(cache=True)
-def _psi_gamma(vel, k, N):
-    # psi = d x w is bilinear, so psi'' = G a + 2 (d' x w'); G a = gamma needs gamma = -2 (d' x w')
-    ddx = vel[k, 0] - vel[k - 1, 0]
-    ddy = vel[k, 1] - vel[k - 1, 1]
-    dwx = vel[N, 0] - vel[k - 1, 0]
-    dwy = vel[N, 1] - vel[k - 1, 1]
-    return -2.0 * (ddx * dwy - ddy * dwx)
 
 
 @njit(cache=True)
@@ -57,7 +47,7 @@ def accel(t, pos, vel, k, sys, acc):
         a11 = corner(sys.minv, k, N, gp, gp)
         a12 = corner(sys.minv, k, N, gp, g)
         a22 = corner(sys.minv, k, N, g, g)
-        r1 = _psi_gamma(vel, k, N) - row_times(k, N, gp, acc)
+        r1 = crawler_gamma(vel, k, N) - row_times(k, N, gp, acc)
         r2 = drive.speed_gamma(pos, vel, k, N, u_p, du, ddu) - row_times(k, N, g, acc)
         det = a11 * a22 - a12 * a12
         lp = (r1 * a22 - r2 * a12) / det
@@ -71,7 +61,7 @@ def accel(t, pos, vel, k, sys, acc):
     f_thrust, f_visc = drive.known_forces(pos, vel, k, sys)
     drive.add_pair(pos, k, sys, f_thrust + f_visc, acc)
     c = corner(sys.minv, k, N, gp, gp)
-    lp = (_psi_gamma(vel, k, N) - row_times(k, N, gp, acc)) / c
+    lp = (crawler_gamma(vel, k, N) - row_times(k, N, gp, acc)) / c
     f_c = 0.0
     if sys.drive_par[drive.PAR_MU] > 0.0:
         _, _, _, ell = drive.chord(pos, k, N)

@@ -19,6 +19,17 @@ def crawler_gradients(pos, k, N):
 
 
 @njit(cache=True)
+def crawler_gamma(vel, k, N):
+    """The velocity term of psi = d x w: psi'' = G a + 2 (d' x w'), so G a = gamma with
+    gamma = -2 (d' x w') (m^2/s^2)."""
+    ddx = vel[k, 0] - vel[k - 1, 0]
+    ddy = vel[k, 1] - vel[k - 1, 1]
+    dwx = vel[N, 0] - vel[k - 1, 0]
+    dwy = vel[N, 1] - vel[k - 1, 1]
+    return -2.0 * (ddx * dwy - ddy * dwx)
+
+
+@njit(cache=True)
 def joint_geometry(pos, J, forward):
     """Old and new string indices and the unit vector of the new string (toward larger s)."""
     if forward:

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .geometry import crawler_gradients
+from .geometry import crawler_gamma, crawler_gradients
 from .gravity import applied
 
 
@@ -149,13 +149,9 @@ def accel(t, pos, vel, k, sys, acc):
     rc = 0.0
     if k > 0:
         gcx, gcy, gkx, gky, gmx, gmy = crawler_gradients(pos, k, N)
-        ddx = vel[k, 0] - vel[k - 1, 0]
-        ddy = vel[k, 1] - vel[k - 1, 1]
-        dwx = vel[N, 0] - vel[k - 1, 0]
-        dwy = vel[N, 1] - vel[k - 1, 1]
         ja = (gcx * acc[N, 0] + gcy * acc[N, 1] + gkx * acc[k, 0] + gky * acc[k, 1]
               + gmx * acc[k - 1, 0] + gmy * acc[k - 1, 1])
-        rc = -2.0 * (ddx * dwy - ddy * dwx) - ja
+        rc = crawler_gamma(vel, k, N) - ja
     lam_c = solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2)
     lam[ns] = lam_c
     apply_constraint_forces(pos, minv, k, rhs, lam_c, acc)

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from . import drive, rigid
-from .geometry import crawler_gradients
+from .geometry import crawler_gamma, crawler_gradients
 from .gravity import applied_accel
 from .system import DRIVE_SPEED
 
@@ -148,11 +148,7 @@ def accel(t, pos, vel, k, sys, acc):
         dvy = vel[j, 1] - vel[j - 1, 1]
         rhs[j - 1] = -(dvx * dvx + dvy * dvy) - rhs[j - 1]
     gp = crawler_gradients(pos, k, N)
-    ddx = vel[k, 0] - vel[k - 1, 0]
-    ddy = vel[k, 1] - vel[k - 1, 1]
-    dwx = vel[N, 0] - vel[k - 1, 0]
-    dwy = vel[N, 1] - vel[k - 1, 1]
-    rc = -2.0 * (ddx * dwy - ddy * dwx) - row_times(k, N, gp, acc)
+    rc = crawler_gamma(vel, k, N) - row_times(k, N, gp, acc)
     if sys.drive == DRIVE_SPEED:
         u_p, du, ddu = drive.string_target(t, k, sys)
         g = drive.speed_gradients(pos, k, N, u_p)
