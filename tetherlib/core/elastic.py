@@ -49,15 +49,23 @@ def string_tension(dx, dy, dvx, dvy, k_axial, Lc, c):
 
 
 @njit(cache=True)
-def string_forces(pos, vel, sys, acc):
-    """Add every string's pull to the accelerations; return the power dissipated, W."""
+def string_forces(pos, vel, sys, acc, gdamp):
+    """Add every string's pull to the accelerations; return the power dissipated, W.
+
+    ``gdamp`` (N-1,) receives each string's damping force per metre of its vector d_j,
+    (T_j - T_el,j) / l_j (N/m; 0 while slack), for a caller that books the damping's work
+    itself (the Verlet step); pass a zero-length array to skip it.
+    """
     minv, c_damp, k_axial, Lc = sys.minv, sys.c_damp, sys.k_axial, sys.Lc
     power = 0.0
+    book = gdamp.shape[0] > 0
     for j in range(1, minv.shape[0] - 1):
         dx = pos[j, 0] - pos[j - 1, 0]
         dy = pos[j, 1] - pos[j - 1, 1]
         T, elastic, ln, rate = string_tension(dx, dy, vel[j, 0] - vel[j - 1, 0],
                                               vel[j, 1] - vel[j - 1, 1], k_axial, Lc, c_damp[j - 1])
+        if book:
+            gdamp[j - 1] = (T - elastic) / ln if elastic != 0.0 else 0.0
         if elastic == 0.0:  # slack: no force, no damping
             continue
         fx = T * dx / ln
@@ -103,7 +111,7 @@ def accel(t, pos, vel, k, sys, acc):
     if k == 0:
         acc[N, 0] = 0.0
         acc[N, 1] = 0.0
-    power = string_forces(pos, vel, sys, acc)
+    power = string_forces(pos, vel, sys, acc, sys.c_damp[:0])
     sys.lam[N - 1] = crawler_constraint(pos, vel, k, sys, acc) if k > 0 else 0.0
     return power
 

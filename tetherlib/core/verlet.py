@@ -12,10 +12,23 @@ and the strings. The crawler's constraint (on the chord of its string) is kept b
 SHAKE on the positions with the gradient at the step's start, then the velocity projection.
 String damping is evaluated with the half-step velocity (explicit, first order in zeta h omega).
 
-The step is STEP_FRACTION / omega_max (or ``max_step`` if smaller); crossings are located on the
-cubic Hermite interpolant of the step (positions and velocities at both ends) and the step is
-redone to end there; output samples are interpolated the same way. The dissipated power is
-integrated by the trapezoidal rule into the ACC_DISSIPATED accumulator row.
+The step is STEP_FRACTION / omega_max while every string is taut and SLACK_STEP_FRACTION /
+omega_max from the first slack string on (or ``max_step`` if smaller). The tension-only law
+has a kink at l = Lc, and a slack tether snaps taut and slack again many times: a step that
+straddles a switch has a local energy error of order h^2, not h^3, and these errors add up.
+Every step is therefore cut to end where a string switches on the step's own path (no step
+straddles a switch), and the smaller step keeps the remaining error (variable steps shift the
+shadow energy of the fast modes) at the 1e-6 that the energy balance is held to. Measured, N =
+101, S0 = 650 m, EA = 5e4 N, zeta = 0.02, whole run, |E + dissipated - E0| / (M n^2 L^2):
+8.9e-5 with neither (h = 0.5 / omega_max), 1.6e-5 with the cuts, 9.4e-7 with the cuts and h/2
+(2x the steps of the taut phase), 3.6e-7 at h/4; zeta = 0: 3.7e-5 at h/2, 1.5e-6 at h/4.
+
+Crossings are located on the cubic Hermite interpolant of the step (positions and velocities at
+both ends) and the step is redone to end there; output samples are interpolated the same way.
+The energy the damping takes out is booked kick by kick: a kick of length h/2 changes the
+kinetic energy by (h/2) F . (v_before + v_after) / 2 exactly, and the damping forces' share of
+it goes into the ACC_DISSIPATED accumulator row (a trapezoidal rule on the power, which uses
+the half-step velocity, left 1.5e-5 of the scale unbooked in the run above).
 """
 from __future__ import annotations
 
@@ -35,6 +48,11 @@ from .system import ACC_DISSIPATED
 #: the step as a fraction of 1 / omega_max: h omega_max = 0.5 keeps the fast modes' phase error
 #: at 1 % per period and the shadow-energy oscillation at ~3 % of their (small) energy
 STEP_FRACTION = 0.5
+#: the step once a string has gone slack (module docstring: the energy error of the snaps)
+SLACK_STEP_FRACTION = 0.125
+#: a string whose squared length is this close to Lc^2 (relative) at a step's start is on its
+#: switch already: a cut ended there (SHAKE and round-off move it by less)
+SWITCH_TOL = 1e-10
 
 
 @njit(cache=True)
@@ -69,10 +87,11 @@ def _to_hill(Q, V, M, th, n, Y):
 
 
 @njit(cache=True)
-def forces(t, Q, V, k, sys, A, tmp):
+def forces(t, Q, V, k, sys, A, tmp, G):
     """Unconstrained accelerations in the non-rotating frame into A; returns dissipated power, W.
 
-    ``tmp`` is (M, 2) scratch. The crawler's constraint force is RATTLE's, not included here.
+    ``tmp`` is (M, 2) scratch; ``G`` (N-1,) receives each string's damping force per metre of
+    its vector (see ``elastic.string_forces``). The crawler's constraint force is RATTLE's.
     """
     M = sys.minv.shape[0]
     th = sys.n * t
@@ -87,7 +106,25 @@ def forces(t, Q, V, k, sys, A, tmp):
     if k == 0:
         A[M - 1, 0] = 0.0
         A[M - 1, 1] = 0.0
-    return string_forces(Q, V, sys, A)
+    return string_forces(Q, V, sys, A, G)
+
+
+@njit(cache=True)
+def _kick_dissipation(h, Q, G, Vb, Va):
+    # energy the damping forces G_j d_j take out in the kick Vb -> Va of length h/2, J: a kick
+    # changes the kinetic energy by (h/2) F . (Vb + Va)/2 exactly, so this is the damping's
+    # share of it and the balance closes with the integrator's own conservative error only
+    w = 0.0
+    for j in range(1, Q.shape[0] - 1):
+        g = G[j - 1]
+        if g == 0.0:
+            continue
+        dx = Q[j, 0] - Q[j - 1, 0]
+        dy = Q[j, 1] - Q[j - 1, 1]
+        ux = 0.5 * (Vb[j, 0] + Va[j, 0] - Vb[j - 1, 0] - Va[j - 1, 0])
+        uy = 0.5 * (Vb[j, 1] + Va[j, 1] - Vb[j - 1, 1] - Va[j - 1, 1])
+        w += g * (dx * ux + dy * uy)
+    return 0.5 * h * w
 
 
 @njit(cache=True)
@@ -139,9 +176,10 @@ def _rattle(Q, V, k, sys):
 
 
 @njit(cache=True)
-def _step(t, h, Q0, V0, A0, k, sys, Q, V, A, Vh, tmp):
-    """One RATTLE step of length h from (Q0, V0, A0) into (Q, V, A); ``Vh`` gets the half-step
-    velocity (after SHAKE). Returns the end's dissipated power (W), NaN if the state is not finite."""
+def _step(t, h, Q0, V0, A0, G0, k, sys, Q, V, A, G, Vh, tmp):
+    """One RATTLE step of length h from (Q0, V0, A0, G0) into (Q, V, A, G); ``Vh`` gets the
+    half-step velocity (after SHAKE). Returns the energy the string damping took out during the
+    step (J), NaN if the state is not finite."""
     M = Q0.shape[0]
     check = 0.0
     for i in range(M):
@@ -149,17 +187,19 @@ def _step(t, h, Q0, V0, A0, k, sys, Q, V, A, Vh, tmp):
             V[i, c] = V0[i, c] + 0.5 * h * A0[i, c]
             Q[i, c] = Q0[i, c] + h * V[i, c]
             check += Q[i, c]
+    work = _kick_dissipation(h, Q0, G0, V0, V)
     if k > 0:
         _shake(Q, Q0, V, h, k, sys)
     Vh[:, :] = V
-    p = forces(t + h, Q, V, k, sys, A, tmp)
+    forces(t + h, Q, V, k, sys, A, tmp, G)
     for i in range(M):
         for c in range(2):
             V[i, c] += 0.5 * h * A[i, c]
             check += V[i, c]
+    work += _kick_dissipation(h, Q, G, Vh, V)
     if k > 0:
         _rattle(Q, V, k, sys)
-    return p if math.isfinite(check) else np.nan
+    return work if math.isfinite(check) else np.nan
 
 
 @njit(cache=True)
@@ -201,10 +241,63 @@ def _event_fraction(h, Q0, V0, Q1, V1, k, sys, target, s0, s1):
 
 
 @njit(cache=True)
-def integrate_segment(t0, Y0, t_stop, h_nom, k, sys, max_steps, t_out, out_Y, i_out):
+def _taut(x, d0x, d0y, dvx, dvy, dax, day, L2):
+    # is the string longer than Lc at fraction x of the step? Its positions on the step's own
+    # path are d0 + x dv + x^2 da (dv = h v0, da = h^2 a0 / 2)
+    dx = d0x + x * dvx + x * x * dax
+    dy = d0y + x * dvy + x * x * day
+    return dx * dx + dy * dy > L2
+
+
+@njit(cache=True)
+def _switch_fraction(h, Q0, V0, A0, sys):
+    """(x, slack): the earliest fraction x of the step (0, 1] at which a string becomes taut or
+    slack (1 if none does), and whether any string is slack at the step's start.
+
+    The tension-only law has a kink at l = Lc; a step across it has a local energy error of
+    order h^2 instead of h^3, which over the many snaps of a slack tether accumulates (measured:
+    N = 101, S0 = 650 m, zeta = 0 whole run 3e-4 of M n^2 L^2). The step is cut to end at the
+    switch on the step's own path, so that no step straddles one. (The clipping of a damped
+    tension at zero is not located: its condition involves the staggered half-step velocity,
+    which jumps between steps.)
+    """
+    best = 1.0
+    slack = False
+    L2 = sys.Lc * sys.Lc
+    hh = 0.5 * h * h
+    for j in range(1, Q0.shape[0] - 1):
+        d0x = Q0[j, 0] - Q0[j - 1, 0]
+        d0y = Q0[j, 1] - Q0[j - 1, 1]
+        dvx = h * (V0[j, 0] - V0[j - 1, 0])
+        dvy = h * (V0[j, 1] - V0[j - 1, 1])
+        dax = hh * (A0[j, 0] - A0[j - 1, 0])
+        day = hh * (A0[j, 1] - A0[j - 1, 1])
+        f0 = d0x * d0x + d0y * d0y - L2
+        slack = slack or f0 < 0.0
+        if abs(f0) <= SWITCH_TOL * L2:
+            continue  # on the switch already (a cut ended here, up to round-off): it leaves it
+        on0 = f0 > 0.0
+        if _taut(best, d0x, d0y, dvx, dvy, dax, day, L2) == on0:
+            continue
+        a, b = 0.0, best
+        for _ in range(60):
+            x = 0.5 * (a + b)
+            if _taut(x, d0x, d0y, dvx, dvy, dax, day, L2) == on0:
+                a = x
+            else:
+                b = x
+            if b - a < 1e-15:
+                break
+        best = b
+    return best, slack
+
+
+@njit(cache=True)
+def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, out_Y, i_out):
     """Integrate the elastic tether from (t0, Y0) (Hill frame) with the crawler on string k
-    until t_stop or a joint, with steps of h_nom (s); same contract as
-    ``tetherlib.core.integrator.integrate_segment`` (returns a ``Segment``)."""
+    until t_stop or a joint, with steps of h_nom (s), h_slack (s) from the first slack string on;
+    same contract as ``tetherlib.core.integrator.integrate_segment`` (returns a ``Segment``,
+    whose step is the one the next segment continues with)."""
     M = sys.minv.shape[0]
     n = sys.n
     Lc = sys.Lc
@@ -220,13 +313,14 @@ def integrate_segment(t0, Y0, t_stop, h_nom, k, sys, max_steps, t_out, out_Y, i_
     Qt = np.zeros((M, 2))
     Vt = np.zeros((M, 2))
     Vh = np.zeros((M, 2))
-    Vh = np.zeros((M, 2))
+    G0 = np.zeros(M - 2)
+    G = np.zeros(M - 2)
     tiny = 1e-9 * Lc
     max_res = 0.0
     Y = Y0.copy()
     _to_inertial(Y0, M, n * t0, n, Q0, V0)
     diss0 = Y0[2 * M + drow, dcol] if rows > 2 * M else 0.0
-    p0 = forces(t0, Q0, V0, k, sys, A0, tmp)
+    forces(t0, Q0, V0, k, sys, A0, tmp, G0)
     t = t0
     n_steps = 0
     n_rhs = 1
@@ -240,9 +334,15 @@ def integrate_segment(t0, Y0, t_stop, h_nom, k, sys, max_steps, t_out, out_Y, i_
         if n_steps >= max_steps:
             return Segment(FAIL_MAX_STEPS, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
         h = min(h_nom, t_stop - t)
-        p1 = _step(t, h, Q0, V0, A0, k, sys, Q, V, A, Vh, tmp)
+        xk, slack = _switch_fraction(h, Q0, V0, A0, sys)
+        if slack and h_nom > h_slack:
+            h_nom = h_slack  # from the first slack string on, for the rest of the run
+            h = min(h_nom, t_stop - t)
+            xk, slack = _switch_fraction(h, Q0, V0, A0, sys)
+        h = xk * h
+        w1 = _step(t, h, Q0, V0, A0, G0, k, sys, Q, V, A, G, Vh, tmp)
         n_rhs += 1
-        if not math.isfinite(p1):
+        if not math.isfinite(w1):
             _to_hill(Q0, V0, M, n * t, n, Y)
             return Segment(FAIL_NOT_FINITE, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
         status = REACHED_T_STOP
@@ -255,7 +355,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, k, sys, max_steps, t_out, out_Y, i_
                     status = EVENT_FORWARD if sig1 >= Lc else EVENT_BACKWARD
                     x = _event_fraction(h, Q0, V0, Q, V, k, sys, target, sig0, sig1)
                     h = x * h  # redo the step to end at the joint
-                    p1 = _step(t, h, Q0, V0, A0, k, sys, Q, V, A, Vh, tmp)
+                    w1 = _step(t, h, Q0, V0, A0, G0, k, sys, Q, V, A, G, Vh, tmp)
                     n_rhs += 1
             elif (sig0 <= 0.0 and sig1 < sig0 - tiny) or (sig0 >= Lc and sig1 > sig0 + tiny):
                 # it began the step on a joint and leaves the string again at once
@@ -263,7 +363,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, k, sys, max_steps, t_out, out_Y, i_
                 return Segment(FAIL_ZENO, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
             max_res = max(max_res, residual(Q, k))
         t_new = t + h
-        diss1 = diss0 + 0.5 * h * (p0 + p1)
+        diss1 = diss0 + w1
         while i_out < t_out.shape[0] and t_out[i_out] <= t_new and (
                 status == REACHED_T_STOP or t_out[i_out] < t_new):
             x = (t_out[i_out] - t) / h if h > 0.0 else 1.0
@@ -285,7 +385,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, k, sys, max_steps, t_out, out_Y, i_
         Q0[:, :] = Q
         V0[:, :] = V
         A0[:, :] = A
-        p0 = p1
+        G0[:] = G
         diss0 = diss1
         t = t_new
         n_steps += 1

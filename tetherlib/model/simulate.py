@@ -254,9 +254,11 @@ class _CompiledIntegrator:
         self.grid_k = np.zeros(grid.size, dtype=np.int64)
         self.i_out, self.h = 0, 0.0
         if method == "verlet":
-            self.h = min(ctl.max_step, verlet.STEP_FRACTION / verlet.omega_max(sys))
-            if budget_is_default:
-                self.max_steps = int(1.5 * grid[-1] / self.h) + 10_000  # joints split steps
+            w = verlet.omega_max(sys)
+            self.h = min(ctl.max_step, verlet.STEP_FRACTION / w)
+            self.h_slack = min(ctl.max_step, verlet.SLACK_STEP_FRACTION / w)
+            if budget_is_default:  # joints and slack/taut switches split steps
+                self.max_steps = int(1.5 * grid[-1] / self.h_slack) + 10_000
         self.chunk = max(200, int(2_000_000 // M))
         self.stats = {"steps": 0, "rhs_evaluations": 0, "projections": 0, "segments": 0}
         self.max_residual = 0.0
@@ -272,7 +274,8 @@ class _CompiledIntegrator:
         while True:
             left = self.max_steps - self.stats["steps"]
             if self.method == "verlet":
-                seg = verlet.integrate_segment(t, Y, t_stop, self.h, k, self.sys, min(self.chunk, left),
+                seg = verlet.integrate_segment(t, Y, t_stop, self.h, self.h_slack, k, self.sys,
+                                               min(self.chunk, left),
                                                self.grid, self.out_Y, self.i_out)
             else:
                 seg = ci.integrate_segment(t, Y, t_stop, self.h, k, self.sys, self.ctl,
