@@ -31,7 +31,7 @@ def test_switch_located_at_the_root_of_the_steps_path():
     h = 1e-3
     for l0, v, a in [(Lc - 1e-4, 0.3, 0.0), (Lc + 2e-4, -0.4, 5.0), (Lc - 3e-4, 0.2, 400.0)]:
         Q, V, A = _two_bodies(l0, v, a)
-        x, slack = verlet._switch_fraction(h, Q, V, A, sys)
+        x = verlet._switch_fraction(h, Q, V, A, sys)
         # l(tau) = l0 + v tau + a tau^2 / 2 = Lc: the root in (0, h)
         if a == 0.0:
             tau = (Lc - l0) / v
@@ -42,7 +42,6 @@ def test_switch_located_at_the_root_of_the_steps_path():
         assert x == pytest.approx(tau / h, abs=2e-9)
         l_cut = l0 + v * x * h + 0.5 * a * (x * h) ** 2
         assert abs(l_cut - Lc) < 1e-12 * Lc
-        assert slack == (l0 < Lc)
 
 
 def test_switch_never_fires_without_a_crossing_of_Lc():
@@ -50,8 +49,7 @@ def test_switch_never_fires_without_a_crossing_of_Lc():
     Lc = P2.string_length
     for l0, v in [(Lc - 1e-2, 0.3), (Lc + 1e-2, -0.3), (Lc + 1e-2, 0.3), (Lc - 1e-2, -0.3)]:
         Q, V, A = _two_bodies(l0, v, 0.0)
-        x, slack = verlet._switch_fraction(1e-3, Q, V, A, sys)
-        assert x == 1.0 and slack == (l0 < Lc)
+        assert verlet._switch_fraction(1e-3, Q, V, A, sys) == 1.0
 
 
 def test_switch_at_the_steps_start_is_not_a_new_one():
@@ -61,8 +59,7 @@ def test_switch_at_the_steps_start_is_not_a_new_one():
     Lc = P2.string_length
     for v in (0.3, -0.3):
         Q, V, A = _two_bodies(Lc, v, 0.0)
-        x, _ = verlet._switch_fraction(1e-3, Q, V, A, sys)
-        assert x == 1.0
+        assert verlet._switch_fraction(1e-3, Q, V, A, sys) == 1.0
 
 
 def test_earliest_of_several_switches():
@@ -74,8 +71,7 @@ def test_earliest_of_several_switches():
     Q[1, 0], Q[2, 0] = Lc + 1e-4, 2 * Lc + 1e-4 - 3e-4  # string 1 taut, string 2 slack
     V[1, 0] = -0.2  # string 1 slackens at 5e-4 s; string 2 tightens at 3e-4 / 0.2 = 1.5e-3 s
     V[2, 0] = 0.0
-    x, slack = verlet._switch_fraction(1e-3, Q, V, A, sys)
-    assert slack and x == pytest.approx(0.5, abs=1e-9)
+    assert verlet._switch_fraction(1e-3, Q, V, A, sys) == pytest.approx(0.5, abs=1e-9)
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.02])

@@ -49,25 +49,36 @@ def string_tension(dx, dy, dvx, dvy, k_axial, Lc, c):
 
 
 @njit(cache=True)
-def string_forces(pos, vel, sys, acc, gdamp):
+def string_forces(pos, vel, sys, acc, fdamp, taut):
     """Add every string's pull to the accelerations; return the power dissipated, W.
 
-    ``gdamp`` (N-1,) receives each string's damping force per metre of its vector d_j,
-    (T_j - T_el,j) / l_j (N/m; 0 while slack), for a caller that books the damping's work
-    itself (the Verlet step); pass a zero-length array to skip it.
+    For a caller that books the damping's work itself and locates slack/taut switches (the
+    Verlet step): ``fdamp`` (M, 2) receives the damping part of the strings' forces on each body
+    (N) and ``taut`` (N-1,) 1.0 for each string longer than Lc, else 0.0. Pass zero-length
+    arrays to skip them.
     """
     minv, c_damp, k_axial, Lc = sys.minv, sys.c_damp, sys.k_axial, sys.Lc
     power = 0.0
-    book = gdamp.shape[0] > 0
+    book = fdamp.shape[0] > 0
+    if book:
+        for i in range(fdamp.shape[0]):  # a loop: numba's slice assignment costs ~10 % here
+            fdamp[i, 0] = 0.0
+            fdamp[i, 1] = 0.0
     for j in range(1, minv.shape[0] - 1):
         dx = pos[j, 0] - pos[j - 1, 0]
         dy = pos[j, 1] - pos[j - 1, 1]
         T, elastic, ln, rate = string_tension(dx, dy, vel[j, 0] - vel[j - 1, 0],
                                               vel[j, 1] - vel[j - 1, 1], k_axial, Lc, c_damp[j - 1])
         if book:
-            gdamp[j - 1] = (T - elastic) / ln if elastic != 0.0 else 0.0
+            taut[j - 1] = 1.0 if elastic != 0.0 else 0.0
         if elastic == 0.0:  # slack: no force, no damping
             continue
+        if book:
+            g = (T - elastic) / ln
+            fdamp[j - 1, 0] += g * dx
+            fdamp[j - 1, 1] += g * dy
+            fdamp[j, 0] -= g * dx
+            fdamp[j, 1] -= g * dy
         fx = T * dx / ln
         fy = T * dy / ln
         acc[j - 1, 0] += minv[j - 1] * fx
@@ -111,7 +122,7 @@ def accel(t, pos, vel, k, sys, acc):
     if k == 0:
         acc[N, 0] = 0.0
         acc[N, 1] = 0.0
-    power = string_forces(pos, vel, sys, acc, sys.c_damp[:0])
+    power = string_forces(pos, vel, sys, acc, sys.lam[:0].reshape((0, 2)), sys.lam[:0])
     sys.lam[N - 1] = crawler_constraint(pos, vel, k, sys, acc) if k > 0 else 0.0
     return power
 

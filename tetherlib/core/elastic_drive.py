@@ -39,7 +39,7 @@ def accel(t, pos, vel, k, sys, acc):
     N = pos.shape[0] - 1
     lam = sys.lam
     applied_accel(pos, vel, sys, acc)
-    power = elastic.string_forces(pos, vel, sys, acc, sys.c_damp[:0])
+    power = elastic.string_forces(pos, vel, sys, acc, sys.lam[:0].reshape((0, 2)), sys.lam[:0])
     gp = crawler_gradients(pos, k, N)
     if sys.drive == DRIVE_SPEED:
         u_p, du, ddu = drive.string_target(t, k, sys)

@@ -87,11 +87,12 @@ def _to_hill(Q, V, M, th, n, Y):
 
 
 @njit(cache=True)
-def forces(t, Q, V, k, sys, A, tmp, G):
+def forces(t, Q, V, k, sys, A, tmp, D, taut):
     """Unconstrained accelerations in the non-rotating frame into A; returns dissipated power, W.
 
-    ``tmp`` is (M, 2) scratch; ``G`` (N-1,) receives each string's damping force per metre of
-    its vector (see ``elastic.string_forces``). The crawler's constraint force is RATTLE's.
+    ``tmp`` is (M, 2) scratch; ``D`` (M, 2) receives the damping part of the string forces (N)
+    and ``taut`` (N-1,) which strings are taut (see ``elastic.string_forces``). The crawler's
+    constraint force is RATTLE's.
     """
     M = sys.minv.shape[0]
     th = sys.n * t
@@ -106,25 +107,7 @@ def forces(t, Q, V, k, sys, A, tmp, G):
     if k == 0:
         A[M - 1, 0] = 0.0
         A[M - 1, 1] = 0.0
-    return string_forces(Q, V, sys, A, G)
-
-
-@njit(cache=True)
-def _kick_dissipation(h, Q, G, Vb, Va):
-    # energy the damping forces G_j d_j take out in the kick Vb -> Va of length h/2, J: a kick
-    # changes the kinetic energy by (h/2) F . (Vb + Va)/2 exactly, so this is the damping's
-    # share of it and the balance closes with the integrator's own conservative error only
-    w = 0.0
-    for j in range(1, Q.shape[0] - 1):
-        g = G[j - 1]
-        if g == 0.0:
-            continue
-        dx = Q[j, 0] - Q[j - 1, 0]
-        dy = Q[j, 1] - Q[j - 1, 1]
-        ux = 0.5 * (Vb[j, 0] + Va[j, 0] - Vb[j - 1, 0] - Va[j - 1, 0])
-        uy = 0.5 * (Vb[j, 1] + Va[j, 1] - Vb[j - 1, 1] - Va[j - 1, 1])
-        w += g * (dx * ux + dy * uy)
-    return 0.5 * h * w
+    return string_forces(Q, V, sys, A, D, taut)
 
 
 @njit(cache=True)
@@ -176,30 +159,42 @@ def _rattle(Q, V, k, sys):
 
 
 @njit(cache=True)
-def _step(t, h, Q0, V0, A0, G0, k, sys, Q, V, A, G, Vh, tmp):
-    """One RATTLE step of length h from (Q0, V0, A0, G0) into (Q, V, A, G); ``Vh`` gets the
-    half-step velocity (after SHAKE). Returns the energy the string damping took out during the
-    step (J), NaN if the state is not finite."""
+def _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp):
+    """One RATTLE step of length h from (Q0, V0, A0, D0, taut0) into (Q, V, A, D, taut); ``Vh``
+    gets the half-step velocity (after SHAKE).
+
+    Returns (dissipated, switched): the energy the string damping took out during the step (J;
+    NaN if the state is not finite) and whether a string became taut or slack. A kick of length h/2 changes the kinetic energy by exactly
+    (h/2) F . (v_before + v_after) / 2; the damping forces' share of it is what is booked.
+    """
     M = Q0.shape[0]
     check = 0.0
+    work = 0.0
     for i in range(M):
         for c in range(2):
-            V[i, c] = V0[i, c] + 0.5 * h * A0[i, c]
-            Q[i, c] = Q0[i, c] + h * V[i, c]
+            v = V0[i, c] + 0.5 * h * A0[i, c]
+            work += D0[i, c] * (V0[i, c] + v)
+            V[i, c] = v
+            Q[i, c] = Q0[i, c] + h * v
             check += Q[i, c]
-    work = _kick_dissipation(h, Q0, G0, V0, V)
     if k > 0:
         _shake(Q, Q0, V, h, k, sys)
     Vh[:, :] = V
-    forces(t + h, Q, V, k, sys, A, tmp, G)
+    forces(t + h, Q, V, k, sys, A, tmp, D, taut)
     for i in range(M):
         for c in range(2):
-            V[i, c] += 0.5 * h * A[i, c]
-            check += V[i, c]
-    work += _kick_dissipation(h, Q, G, Vh, V)
+            v = V[i, c] + 0.5 * h * A[i, c]
+            work += D[i, c] * (V[i, c] + v)
+            V[i, c] = v
+            check += v
     if k > 0:
         _rattle(Q, V, k, sys)
-    return work if math.isfinite(check) else np.nan
+    switched = False
+    for j in range(M - 2):
+        if taut[j] != taut0[j]:
+            switched = True
+    dissipated = -0.25 * h * work
+    return (dissipated if math.isfinite(check) else np.nan), switched
 
 
 @njit(cache=True)
@@ -251,8 +246,8 @@ def _taut(x, d0x, d0y, dvx, dvy, dax, day, L2):
 
 @njit(cache=True)
 def _switch_fraction(h, Q0, V0, A0, sys):
-    """(x, slack): the earliest fraction x of the step (0, 1] at which a string becomes taut or
-    slack (1 if none does), and whether any string is slack at the step's start.
+    """The earliest fraction x of the step (0, 1] at which a string becomes taut or slack on the
+    step's drift path (1 if none does).
 
     The tension-only law has a kink at l = Lc; a step across it has a local energy error of
     order h^2 instead of h^3, which over the many snaps of a slack tether accumulates (measured:
@@ -262,7 +257,6 @@ def _switch_fraction(h, Q0, V0, A0, sys):
     which jumps between steps.)
     """
     best = 1.0
-    slack = False
     L2 = sys.Lc * sys.Lc
     hh = 0.5 * h * h
     for j in range(1, Q0.shape[0] - 1):
@@ -273,7 +267,6 @@ def _switch_fraction(h, Q0, V0, A0, sys):
         dax = hh * (A0[j, 0] - A0[j - 1, 0])
         day = hh * (A0[j, 1] - A0[j - 1, 1])
         f0 = d0x * d0x + d0y * d0y - L2
-        slack = slack or f0 < 0.0
         if abs(f0) <= SWITCH_TOL * L2:
             continue  # on the switch already (a cut ended here, up to round-off): it leaves it
         on0 = f0 > 0.0
@@ -289,7 +282,15 @@ def _switch_fraction(h, Q0, V0, A0, sys):
             if b - a < 1e-15:
                 break
         best = b
-    return best, slack
+    return best
+
+
+@njit(cache=True)
+def _any_slack(taut):
+    for j in range(taut.shape[0]):
+        if taut[j] == 0.0:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -313,14 +314,16 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     Qt = np.zeros((M, 2))
     Vt = np.zeros((M, 2))
     Vh = np.zeros((M, 2))
-    G0 = np.zeros(M - 2)
-    G = np.zeros(M - 2)
+    D0 = np.zeros((M, 2))
+    D = np.zeros((M, 2))
+    taut0 = np.zeros(M - 2)
+    taut = np.zeros(M - 2)
     tiny = 1e-9 * Lc
     max_res = 0.0
     Y = Y0.copy()
     _to_inertial(Y0, M, n * t0, n, Q0, V0)
     diss0 = Y0[2 * M + drow, dcol] if rows > 2 * M else 0.0
-    forces(t0, Q0, V0, k, sys, A0, tmp, G0)
+    forces(t0, Q0, V0, k, sys, A0, tmp, D0, taut0)
     t = t0
     n_steps = 0
     n_rhs = 1
@@ -334,14 +337,17 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
         if n_steps >= max_steps:
             return Segment(FAIL_MAX_STEPS, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
         h = min(h_nom, t_stop - t)
-        xk, slack = _switch_fraction(h, Q0, V0, A0, sys)
-        if slack and h_nom > h_slack:
+        if h_nom > h_slack and _any_slack(taut0):
             h_nom = h_slack  # from the first slack string on, for the rest of the run
             h = min(h_nom, t_stop - t)
-            xk, slack = _switch_fraction(h, Q0, V0, A0, sys)
-        h = xk * h
-        w1 = _step(t, h, Q0, V0, A0, G0, k, sys, Q, V, A, G, Vh, tmp)
+        w1, switched = _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp)
         n_rhs += 1
+        if switched:
+            x = _switch_fraction(h, Q0, V0, A0, sys)
+            if x < 1.0:  # redo the step to end at the switch
+                h = x * h
+                w1, switched = _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp)
+                n_rhs += 1
         if not math.isfinite(w1):
             _to_hill(Q0, V0, M, n * t, n, Y)
             return Segment(FAIL_NOT_FINITE, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
@@ -355,7 +361,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
                     status = EVENT_FORWARD if sig1 >= Lc else EVENT_BACKWARD
                     x = _event_fraction(h, Q0, V0, Q, V, k, sys, target, sig0, sig1)
                     h = x * h  # redo the step to end at the joint
-                    w1 = _step(t, h, Q0, V0, A0, G0, k, sys, Q, V, A, G, Vh, tmp)
+                    w1, switched = _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp)
                     n_rhs += 1
             elif (sig0 <= 0.0 and sig1 < sig0 - tiny) or (sig0 >= Lc and sig1 > sig0 + tiny):
                 # it began the step on a joint and leaves the string again at once
@@ -385,7 +391,8 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
         Q0[:, :] = Q
         V0[:, :] = V
         A0[:, :] = A
-        G0[:] = G
+        D0, D = D, D0  # swapped, not copied: D is rewritten by the next evaluation
+        taut0, taut = taut, taut0
         diss0 = diss1
         t = t_new
         n_steps += 1
