@@ -145,7 +145,7 @@ def _elastic_lines(m: dict, markdown: bool = False) -> list[str]:
     if not el:
         return []
     bar = "|" if markdown else " |"
-    lines = ["", "elastic tether (default integrator: Verlet, h = 0.5 / omega_max):"]
+    lines = ["", "elastic tether (default integrator: Verlet, h = 0.5 / omega_max taut, h/4 once slack):"]
     if markdown:
         lines += ["", "| N | rigid us/RHS | elastic us/RHS | elastic / rigid |", "|---:|---:|---:|---:|"]
     for r in el["rhs"]:

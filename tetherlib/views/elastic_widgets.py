@@ -1,8 +1,8 @@
 """The elastic tether's explorer: S0, N, EA and zeta over a figure of one run (notebook 12, the app).
 
 Built on :class:`tetherlib.views.explorer.Explorer` and its run cache. An elastic run needs steps of
-about 0.5 / omega_max (omega_max ~ 2 sqrt(EA / (Lc m))), so the explorer defaults to few particles
-and a short run: a change redraws in a second or two.
+about 0.5 / omega_max while taut, a quarter of it once slack (omega_max ~ 2 sqrt(EA / (Lc m))), so
+the explorer defaults to few particles and a short run: a change redraws in a second or two.
 """
 from __future__ import annotations
 
