@@ -63,8 +63,10 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         Refuse a run whose output arrays would take more memory than this, bytes (default 2 GiB).
     method : {"dop853", "verlet"} or None
         Integrator (``options.METHODS``): adaptive DOP853 (rtol, atol), or for the elastic
-        tether fixed-step Störmer-Verlet/RATTLE (step ``verlet.STEP_FRACTION / omega_max`` or
-        ``max_step`` if smaller; rtol and atol unused). None: ``options.default_method``.
+        tether fixed-step Störmer-Verlet/RATTLE (step ``verlet.STEP_FRACTION / omega_max``
+        while every string is taut, ``verlet.SLACK_STEP_FRACTION / omega_max`` from the first
+        slack string on, each step cut at slack/taut switches; ``max_step`` if smaller; rtol and
+        atol unused). None: ``options.default_method``.
 
     Returns
     -------
