@@ -21,7 +21,8 @@ straddles a switch), and the smaller step keeps the remaining error (variable st
 shadow energy of the fast modes) at the 1e-6 that the energy balance is held to. Measured, N =
 101, S0 = 650 m, EA = 5e4 N, zeta = 0.02, whole run, |E + dissipated - E0| / (M n^2 L^2):
 8.9e-5 with neither (h = 0.5 / omega_max), 1.6e-5 with the cuts, 9.4e-7 with the cuts and h/2
-(2x the steps of the taut phase), 3.6e-7 at h/4; zeta = 0: 3.7e-5 at h/2, 1.5e-6 at h/4.
+throughout, 3.6e-7 at h/4 throughout; switching from h to h/2 at the first slack 2.2e-6 (6.3e-6
+for S0 = 600 m), to h/4 (the default) 1.8e-7 (7.5e-7); zeta = 0: 3.7e-5 at h/2, 1.5e-6 at h/4.
 
 Crossings are located on the cubic Hermite interpolant of the step (positions and velocities at
 both ends) and the step is redone to end there; output samples are interpolated the same way.
