@@ -63,3 +63,15 @@ def test_crossing_keeps_the_material_speed_and_the_balance():
     assert max(abs(x - 1.0) for x in ratios) > 1e-6  # the strings' lengths differ from Lc
     # crossing with the rigid string's speed instead left ~3e-5 of the energy scale unbooked
     assert r.energy_drift < 1e-7
+
+
+def test_a_runs_own_start_is_a_valid_initial_state():
+    # on a stretched string the prescribed material rate V is a slip of V l / Lc along the
+    # chord: the start the package builds and the check of a given start agree on it
+    p = tl.MAST_6.with_(tether="elastic", drive_speed=0.3)
+    r = tl.simulate(p, 300.0, t_end=20.0, dt_out=10.0)
+    k = int(r.k[0])
+    stretch = r.string_lengths[0, k - 1] / p.string_length
+    assert stretch > 1.0 + 1e-9  # stretched, so V l / Lc differs from V beyond the check's 1e-9
+    q = tl.simulate(p, None, t_end=20.0, dt_out=10.0, initial=(r.Y[0], k))
+    assert np.max(np.abs(q.s - r.s)) < 1e-9

@@ -149,7 +149,8 @@ def elastic_costs(cfg: dict, reps: int) -> dict:
     state of ``_state``, its strings stretched by 1e-6 so that they pull); ``runs``: N = 101,
     S0 = 600 m to the end at EA = 5e4 N, and N = ``n_big`` to ``t_big``, with the default
     integrator (Verlet); ``vs_EA``: N = 101, S0 = 650 m to ``t_ea`` s (strings still taut) for
-    each EA of ``cfg["EAs"]``: wall time and steps (the step is 0.5 / omega_max while taut, a quarter of it once slack; omega_max ~ sqrt(EA)).
+    each EA of ``cfg["EAs"]``: wall time and steps (the step is 0.5 / omega_max while taut, a
+    quarter of it once slack; omega_max ~ sqrt(EA)).
     """
     out = {"rhs": [], "runs": {}, "vs_EA": []}
     for N in sorted({101, cfg["n_big"]} & set(cfg["ns"]) | {101}):

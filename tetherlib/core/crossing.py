@@ -238,14 +238,14 @@ def speed_crossing(t, pos, vel, J, forward, sys):
     vel[N, 1] += mci * py
     vel[J, 0] -= minv[J] * px
     vel[J, 1] -= minv[J] * py
-    if sys.tether == TETHER_ELASTIC:
-        # on the elastic tether the impulse stays on particle J (W = I / m_J); at c = p_J the
-        # crawler's relative velocity sdot_p e_new meets both its rows by construction
-        pos[N, 0] = pos[J, 0]
-        pos[N, 1] = pos[J, 1]
-        return new, sdot, status
-    project_velocities(pos, vel, 0, sys)  # the tether passes -P on through its rigid strings
+    # on the elastic tether the impulse stays on particle J (W = I / m_J), and at c = p_J the
+    # crawler's relative velocity sdot_p e_new meets both its rows by construction; the rigid
+    # tether passes -P on through its strings
+    elastic = sys.tether == TETHER_ELASTIC
+    if not elastic:
+        project_velocities(pos, vel, 0, sys)
     pos[N, 0] = pos[J, 0]
     pos[N, 1] = pos[J, 1]
-    rigid_drive.project_velocities(pos, vel, new, sys, t)
+    if not elastic:
+        rigid_drive.project_velocities(pos, vel, new, sys, t)
     return new, sdot, status

@@ -165,8 +165,9 @@ def _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp):
     gets the half-step velocity (after SHAKE).
 
     Returns (dissipated, switched): the energy the string damping took out during the step (J;
-    NaN if the state is not finite) and whether a string became taut or slack. A kick of length h/2 changes the kinetic energy by exactly
-    (h/2) F . (v_before + v_after) / 2; the damping forces' share of it is what is booked.
+    NaN if the state is not finite) and whether a string became taut or slack. A kick of length
+    h/2 changes the kinetic energy by exactly (h/2) F . (v_before + v_after) / 2; the damping
+    forces' share of it is what is booked.
     """
     M = Q0.shape[0]
     check = 0.0
@@ -194,6 +195,7 @@ def _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp):
     for j in range(M - 2):
         if taut[j] != taut0[j]:
             switched = True
+            break
     dissipated = -0.25 * h * work
     return (dissipated if math.isfinite(check) else np.nan), switched
 

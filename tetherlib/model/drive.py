@@ -168,6 +168,18 @@ def initial_speed(params, par: np.ndarray) -> float:
     return float(cd.profile(0.0, par)[1]) if params.drive == "speed" else 0.0
 
 
+def initial_slip(params, S0: float, Y: np.ndarray, k: int) -> float:
+    """The crawler's speed along the tether relative to it at t = 0 that the drive prescribes,
+    m/s: the profile's rate of the material coordinate, on an elastic string of length l times
+    l / Lc (the crawler on a stretched string passes l / Lc metres of chord per metre of
+    tether), so that the speed row chi = w . d - u_p |d|^2 holds to first order at t = 0."""
+    v0 = initial_speed(params, parameters(params, S0))
+    if v0 != 0.0 and params.tether == "elastic" and k > 0:
+        d = Y[k] - Y[k - 1]
+        v0 *= math.hypot(float(d[0]), float(d[1])) / params.string_length
+    return v0
+
+
 def start_moving(params, Y: np.ndarray, v0: float) -> np.ndarray:
     """The straight state Y with the crawler sliding at v0 (m/s, > 0 toward the subsatellite)
     relative to the tether, and the centre of mass still at rest on the reference orbit.
@@ -194,7 +206,7 @@ def check_initial_speed(params, S0: float, Y: np.ndarray, k: int) -> None:
     if params.drive != "speed":
         return
     M = params.n_particles + 1
-    v0 = initial_speed(params, parameters(params, S0))
+    v0 = initial_slip(params, S0, Y, k)
     v = float(cd.slip_speed(Y[:M], Y[M:2 * M], k, M - 1))
     if abs(v - v0) > 1e-9 * (1.0 + abs(v0)):
         raise ValueError(f"initial state: the crawler slides at {v:.9g} m/s along the tether, and the speed drive "

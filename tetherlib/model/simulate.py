@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from ..core import integrator as ci
-from ..core import elastic_drive, verlet
+from ..core import verlet
 from ..core.dynamics import crawler_sigma, residual
 from . import drive
 from . import options as opt
@@ -93,11 +93,6 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"], method,
                                   budget_is_default=max_steps is None)
     Y0 = with_accumulators(run["Y"], sys)
-    if params.tether == "elastic" and params.drive == "speed" and run["k"] > 0 and initial is None:
-        # on a stretched string the prescribed material rate is a slip of V l / Lc, not V: the
-        # mass-weighted projection (internal, momentum kept) sets it exactly at t = 0
-        M = sys.minv.shape[0]
-        elastic_drive.restore(Y0[:M], Y0[M:2 * M], run["k"], sys, 0.0, 0.1 * run["proj_tol"], 5)
     with _SigintFlag() as flag:
         stepper.interrupted = flag
         try:
@@ -185,9 +180,10 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
     else:
         drive.check_run(params, S0)
         Y = straight_state(params, S0)
+        k, joined = 0, None
         if S0 is not None:
-            Y = drive.start_moving(params, Y, drive.initial_speed(params, drive.parameters(params, S0)))
-        k, joined = (0, None) if S0 is None else starting_string(params, S0, Y)
+            k, joined = starting_string(params, S0, Y)  # from positions only: before the slip
+            Y = drive.start_moving(params, Y, drive.initial_slip(params, S0, Y, k))
     return {"S0": S0, "t_end": t_end, "rtol": rtol, "atol": atol, "proj_tol": proj_tol,
             "max_step": max_step, "max_steps": int(max_steps), "grid": output_grid(t_end, dt_out),
             "Y": Y, "k": int(k), "joined": joined}
