@@ -64,7 +64,9 @@ def test_strings_never_push_and_slack_strings_carry_nothing(six_600):
     assert slack.any() and not slack.all()  # the run goes through slack phases
     assert np.all(r.tension[slack] == 0.0)
     assert np.all(r.tension[~slack] > 0.0) or np.all(r.string_lengths[~slack] > r.params.string_length)
-    assert r.slack()["first_time"] == pytest.approx(r.t[np.argmax(slack.any(axis=1))])
+    # the first slack instant lies between the last taut sample and the first slack one
+    i = np.argmax(slack.any(axis=1))
+    assert r.t[i - 1] < r.slack()["first_time"] <= r.t[i]
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.02])

@@ -66,6 +66,9 @@ def test_older_files_without_the_work_arrays_load_as_zeros(result, saved, tmp_pa
         del m[a]
     back = SimulationResult.load(_write(tmp_path / "old.npz", m))
     for a in added:
+        if a == "events":  # a table: an older file has located none
+            assert back.events.dtype == result.events.dtype and back.events.size == 0
+            continue
         assert getattr(back, a).shape == (result.t.size,) and not getattr(back, a).any()
     assert back.t.tobytes() == result.t.tobytes()
 

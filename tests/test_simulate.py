@@ -166,7 +166,12 @@ def test_npz_round_trip(tmp_path, run6):
     back = SimulationResult.load(path)
     assert back.params == run6.params and back.end == run6.end and back.t_final == run6.t_final
     for name in SimulationResult._ARRAYS:
-        assert np.array_equal(getattr(back, name), getattr(run6, name)), name
+        a, b = getattr(back, name), getattr(run6, name)
+        if a.dtype.names:  # a table: field by field (NaN is a value there: a mark not reached)
+            assert a.dtype == b.dtype, name
+            assert all(np.array_equal(a[f], b[f], equal_nan=a[f].dtype.kind == "f") for f in a.dtype.names), name
+        else:
+            assert np.array_equal(a, b), name
     assert back.stats == run6.stats and back.S0 == run6.S0
 
 
@@ -219,15 +224,16 @@ def test_orbiting_frame_origin_and_axes(run6):
 
 
 def test_time_to_reach_and_slack(run6):
-    r = run6
+    r = simulate(MAST_6, 600.0, t_end=20000.0, dt_out=10.0, marks=(300.0,))
     t300 = r.time_to_reach(300.0)
     assert 0.0 < t300 < r.t_final
     i = np.searchsorted(r.t, t300)
     assert r.s[i - 1] > 300.0 >= r.s[i]
     assert r.time_to_reach(0.0) == pytest.approx(r.t_final, abs=1e-6)
-    assert r.time_to_reach(900.0) is None
+    assert r.time_to_reach(800.0) is None  # a joint (N = 6: every 200 m) it never reached
     sl = r.slack()
     assert (sl["first_time"] is None) == (r.min_tension >= 0.0)
     r101 = simulate(MAST, 650.0, t_end=2000.0, dt_out=10.0)
     sl = r101.slack()
-    assert sl["first_time"] is not None and r101.tension[np.searchsorted(r101.t, sl["first_time"])].min() < 0
+    # located between output samples: every sample before it has every string pulling
+    assert sl["first_time"] is not None and r101.tension[r101.t < sl["first_time"]].min() > 0

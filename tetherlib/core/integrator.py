@@ -19,6 +19,8 @@ from typing import NamedTuple
 
 from . import dop853
 from .dynamics import crawler_sigma, residual, restore, rhs, string_coordinate
+from .monitor import (MON_MARKS, MON_SLACK_J, MON_SLACK_T, mark_target, n_marks, slack_measure,
+                      watching_slack)
 from .system import TETHER_ELASTIC
 
 N_STAGES = dop853.N_STAGES
@@ -264,12 +266,62 @@ def _along(Y, F, k, M, sys):
 
 
 @njit(cache=True)
-def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, i_out):
+def _slack_at(Fd, Y, x, t, hh, k, sys, state, F):
+    """The slack measure (``monitor.slack_measure``) on the dense output at fraction x."""
+    _dense_eval(Fd, Y, x, state)
+    if sys.tether != TETHER_ELASTIC:  # the rigid measure reads the multipliers of a solve there
+        rhs(t + x * hh, state, F, k, sys)
+    return slack_measure(state[:sys.minv.shape[0]], sys)
+
+
+@njit(cache=True)
+def _locate_slack(Fd, Y, t, hh, k, sys, state, F, g0, g1):
+    """Fraction of the step at which the slack measure turns positive (g0 <= 0 < g1), by the
+    Illinois method on the dense output; returns (x on the slack side, the string there)."""
+    a, b, ga, gb = 0.0, 1.0, g0, g1
+    side = 0
+    for _ in range(200):
+        x = (a * gb - b * ga) / (gb - ga) if gb != ga else 0.5 * (a + b)
+        if not (a < x < b):
+            x = 0.5 * (a + b)
+        gx = _slack_at(Fd, Y, x, t, hh, k, sys, state, F)[0]
+        if gx > 0.0:
+            b, gb = x, gx
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        else:
+            a, ga = x, gx
+            if side == 1:
+                gb *= 0.5
+            side = 1
+        if b - a < 1e-15:
+            break
+    return b, _slack_at(Fd, Y, b, t, hh, k, sys, state, F)[1]
+
+
+@njit(cache=True)
+def _mark_fraction(Fd, Y, k, N, tgt, sig0, rows, sys):
+    """First fraction of the step at which sigma passes ``tgt`` on the dense output (scanned at
+    N_SCAN points, then located), or 2.0 if it does not."""
+    xa, sa = 0.0, sig0
+    for i in range(1, N_SCAN + 1):
+        xb = i / N_SCAN
+        sb = _dense_sigma(Fd, Y, xb, k, N, rows, sys)
+        if (sa - tgt) * (sb - tgt) <= 0.0 and sb != sa:
+            return _locate(Fd, Y, k, N, tgt, xa, xb, sa - tgt, sb - tgt, rows, sys)
+        xa, sa = xb, sb
+    return 2.0
+
+
+@njit(cache=True)
+def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, i_out, mon):
     """Integrate from (t0, Y0) with the crawler on string k until t_stop or a joint.
 
     Fills out_Y[i] for every requested output time t_out[i] passed (from index i_out on); stops
     with FAIL_MAX_STEPS after ``max_steps`` accepted steps (the caller may go on from there).
-    Returns a ``Segment``.
+    Fills the monitor ``mon`` (``tetherlib.core.monitor``): the first slack string and the arc
+    marks reached, located on the dense output. Returns a ``Segment``.
     """
     A, Bc, C, E3, E5, D = COEFFS
     rtol, atol_pos, atol_vel, atol_acc, max_step, proj_tol = ctl
@@ -281,6 +333,7 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
     Y = Y0.copy()
     Ynew = np.zeros_like(Y)
     tmp = np.zeros_like(Y)
+    Fmon = np.zeros_like(Y)
     rows = np.zeros((3, 2))
     t = t0
     n_steps = 0
@@ -288,6 +341,13 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
     n_proj = 0
     max_res = residual(Y, k, sys)
     rhs(t, Y, K[0], k, sys)
+    g_prev = -1.0
+    if watching_slack(mon):
+        g_prev, j_prev = slack_measure(Y[:M], sys)
+        if g_prev > 0.0:  # slack from the start of the segment (a crossing's jump, or the start)
+            mon[MON_SLACK_T] = t
+            mon[MON_SLACK_J] = j_prev
+    nm = n_marks(mon)
     h = h0
     if h <= 0.0:
         h = min(max_step, 1.0)
@@ -342,6 +402,11 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
                 h = hh * max(MIN_FACTOR, SAFETY * err ** (-1.0 / 8.0))
             rejected = True
         n_steps += 1
+        # -- monitors: measured at the step's end from its last stage (sys.lam is that solve's)
+        watch = watching_slack(mon)
+        g_end = -1.0
+        if watch:
+            g_end = slack_measure(Ynew[:M], sys)[0]
         # -- events: the crawler reaches an end of its string ---------------------------
         # The dense output is scanned whenever the crawler could have reached an end within
         # the step (a bound from its speed and acceleration at the step start), so that an
@@ -350,18 +415,38 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
         x_ev = 1.0
         dense = i_out < t_out.shape[0] and t_out[i_out] <= t_new
         near = False
+        near_mark = False
         if k > 0:
             sig_new = crawler_sigma(Ynew[:M], k, sys)
             v0, a0 = _along(Y, K[0], k, M, sys)
             reach = 2.0 * (abs(v0) * hh + 0.5 * abs(a0) * hh * hh) + abs(sig_new - sig)
             near = min(sig, sig_new) - reach <= 0.0 or max(sig, sig_new) + reach >= Lc
-        if dense or near:
+            # an arc mark the crawler could have passed within the step (the same bound)
+            for i in range(nm):
+                tgt = mark_target(mon, i, k, Lc)
+                if not math.isnan(tgt) and ((sig - tgt) * (sig_new - tgt) <= 0.0 or
+                                            min(abs(sig - tgt), abs(sig_new - tgt)) <= reach):
+                    near_mark = True
+        slack_now = watch and g_end > 0.0
+        if dense or near or near_mark or slack_now:
             _dense_coeffs(K, t, Y, Ynew, hh, A, C, D, Fd, tmp, k, sys)
             n_rhs += 3
             if near:
                 status, x_ev = _find_event(Fd, Y, k, M - 1, Lc, sig, rows, sys)
                 if status == FAIL_ZENO:
                     return Segment(FAIL_ZENO, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
+            if slack_now:
+                x_s, j_s = _locate_slack(Fd, Y, t, hh, k, sys, tmp, Fmon, g_prev, g_end)
+                if status == REACHED_T_STOP or x_s <= x_ev:
+                    mon[MON_SLACK_T] = t + x_s * hh
+                    mon[MON_SLACK_J] = j_s
+            if near_mark:
+                for i in range(nm):
+                    tgt = mark_target(mon, i, k, Lc)
+                    if not math.isnan(tgt):
+                        x_m = _mark_fraction(Fd, Y, k, M - 1, tgt, sig, rows, sys)
+                        if x_m <= x_ev:
+                            mon[MON_MARKS + 2 * i + 1] = t + x_m * hh
             t_ev = t + x_ev * hh
             while i_out < t_out.shape[0] and t_out[i_out] <= t_new and (
                     status == REACHED_T_STOP or t_out[i_out] < t_ev):
@@ -388,7 +473,10 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
             rhs(t, Y, K[0], k, sys)
             n_rhs += 1
             n_proj += 1
+            if watch:
+                g_prev = slack_measure(Y[:M], sys)[0]
         else:
             K[0] = K[N_STAGES]
+            g_prev = g_end
         if k > 0:
             sig = _on_string(crawler_sigma(Y[:M], k, sys), Lc)

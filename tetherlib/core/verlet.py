@@ -44,6 +44,7 @@ from .geometry import crawler_gradients
 from .gravity import gravity_difference
 from .integrator import (EVENT_BACKWARD, EVENT_FORWARD, FAIL_MAX_STEPS, FAIL_NOT_FINITE,
                          FAIL_ZENO, REACHED_T_STOP, Segment)
+from .monitor import MON_MARKS, MON_SLACK_J, MON_SLACK_T, mark_target, n_marks, watching_slack
 from .system import ACC_DISSIPATED
 
 #: the step as a fraction of 1 / omega_max: h omega_max = 0.5 keeps the fast modes' phase error
@@ -297,11 +298,51 @@ def _any_slack(taut):
 
 
 @njit(cache=True)
-def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, out_Y, i_out):
+def _first_slack(taut):
+    # the first slack string (1..N-1), 0 if every string is taut
+    for j in range(taut.shape[0]):
+        if taut[j] == 0.0:
+            return j + 1
+    return 0
+
+
+@njit(cache=True)
+def _slack_onset(t, h, Q0, taut0, taut, sys):
+    """(time, string) at which a string went slack during the step from t (s, length h): the
+    step's end, where the step was cut at the switch; its start, where a cut ended a step a
+    round-off short of the switch (still taut there, on the switch at this step's start)."""
+    L2 = sys.Lc * sys.Lc
+    for j in range(taut.shape[0]):
+        if taut0[j] != 0.0 and taut[j] == 0.0:
+            dx = Q0[j + 1, 0] - Q0[j, 0]
+            dy = Q0[j + 1, 1] - Q0[j, 1]
+            if abs(dx * dx + dy * dy - L2) <= SWITCH_TOL * L2:
+                return t, j + 1
+            return t + h, j + 1
+    return t + h, _first_slack(taut)
+
+
+@njit(cache=True)
+def _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0):
+    """Arc marks the crawler passed during the step from t (s, length h), located on the step's
+    Hermite interpolant, into the monitor ``mon``."""
+    Lc = sys.Lc
+    M = Q.shape[0]
+    sig1 = string_coordinate(Q[k - 1, 0], Q[k - 1, 1], Q[k, 0], Q[k, 1], Q[M - 1, 0], Q[M - 1, 1], sys)
+    for i in range(n_marks(mon)):
+        tgt = mark_target(mon, i, k, Lc)
+        if not math.isnan(tgt) and (sig0 - tgt) * (sig1 - tgt) <= 0.0 and sig1 != sig0:
+            mon[MON_MARKS + 2 * i + 1] = t + h * _event_fraction(h, Q0, V0, Q, V, k, sys, tgt, sig0, sig1)
+
+
+@njit(cache=True)
+def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, out_Y, i_out, mon):
     """Integrate the elastic tether from (t0, Y0) (Hill frame) with the crawler on string k
     until t_stop or a joint, with steps of h_nom (s), h_slack (s) from the first slack string on;
     same contract as ``tetherlib.core.integrator.integrate_segment`` (returns a ``Segment``,
-    whose step is the one the next segment continues with)."""
+    whose step is the one the next segment continues with), monitor ``mon`` included: the first
+    slack string is where a step (cut at the switch) ends, marks are located on the step's
+    Hermite interpolant."""
     M = sys.minv.shape[0]
     n = sys.n
     Lc = sys.Lc
@@ -327,6 +368,9 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     _to_inertial(Y0, M, n * t0, n, Q0, V0)
     diss0 = Y0[2 * M + drow, dcol] if rows > 2 * M else 0.0
     forces(t0, Q0, V0, k, sys, A0, tmp, D0, taut0)
+    if watching_slack(mon) and _first_slack(taut0) > 0:
+        mon[MON_SLACK_T] = t0
+        mon[MON_SLACK_J] = _first_slack(taut0)
     t = t0
     n_steps = 0
     n_rhs = 1
@@ -371,7 +415,10 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
                 _to_hill(Q0, V0, M, n * t, n, Y)
                 return Segment(FAIL_ZENO, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
             max_res = max(max_res, residual(Q, k))
+            _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0)
         t_new = t + h
+        if switched and watching_slack(mon) and _first_slack(taut) > 0:
+            mon[MON_SLACK_T], mon[MON_SLACK_J] = _slack_onset(t, h, Q0, taut0, taut, sys)
         diss1 = diss0 + w1
         while i_out < t_out.shape[0] and t_out[i_out] <= t_new and (
                 status == REACHED_T_STOP or t_out[i_out] < t_new):

@@ -23,6 +23,14 @@ CROSSING_DTYPE = np.dtype([
     ("d_angular_momentum", "f8"),  # kg m^2/s
 ])
 
+#: a run's located events (``SimulationResult.events``), one row each, in the order found
+EVENT_DTYPE = np.dtype([
+    ("kind", "U16"),  # first_slack, mark, ...
+    ("t", "f8"),  # s; NaN for a mark that was never reached
+    ("index", "i8"),  # first_slack: the string (1..N-1); mark: its number
+    ("value", "f8"),  # mark: its arc length from the mother, m
+])
+
 END_BODIES = ("mother", "subsatellite")
 #: how a run ends when the crawler arrives: at an end body, or (speed drive) at its stop position
 ARRIVALS = END_BODIES + ("stop",)
@@ -79,6 +87,9 @@ class SimulationResult:
         Largest constraint residual met during integration, before any projection, m.
     stats : dict
         Steps, right-hand-side evaluations, projections and wall time (s).
+    events : structured ndarray
+        Events located on the integrator's dense output (fields of ``EVENT_DTYPE``): the first
+        slack string (``first_slack``) and the arc marks timed (``mark``; ``simulate(marks=...)``).
     """
 
     params: TetherParams
@@ -104,6 +115,7 @@ class SimulationResult:
     t_final: float
     max_residual: float
     stats: dict = field(default_factory=dict)
+    events: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=EVENT_DTYPE))
 
     # -- derived -----------------------------------------------------------------------
     @property
@@ -195,26 +207,57 @@ class SimulationResult:
         """Smallest string tension over the run, N (negative: some string pushed)."""
         return float(self.tension.min()) if self.tension.size else float("nan")
 
-    def time_to_reach(self, s_target: float) -> float | None:
-        """First time the crawler's arc length s reaches ``s_target`` (m), s; None if never.
+    @property
+    def marks(self) -> dict:
+        """The arc marks this run timed: {arc length from the mother (m): first time it was
+        reached (s) or None}."""
+        ev = self.events[self.events["kind"] == "mark"]
+        return {float(v): (None if not np.isfinite(t) else float(t)) for v, t in zip(ev["value"], ev["t"])}
 
-        Linear interpolation between output samples, so the accuracy is that of the output grid
-        (``dt_out``). Useful where the arrival time itself is ill-conditioned (see notebooks).
+    def time_to_reach(self, s_target: float) -> float | None:
+        """First time the crawler's arc length s reaches ``s_target`` (m from the mother), s;
+        None if it never does; 0.0 if it starts there.
+
+        Located by the integrator on its dense output, never interpolated on the output grid:
+        an arc length on a joint is timed by the crossing of that joint (or the arrival, or the
+        joint the crawler is stuck at), any other by the marks of the run (``simulate(...,
+        marks=...)``; by default 100 m from either end body, ``options.WITHIN``).
+
+        Raises
+        ------
+        ValueError
+            No crawler, or ``s_target`` is neither on a joint nor a mark of this run (the message
+            says how to time it).
         """
-        s = self.s
-        S0 = s[0]
-        if not np.isfinite(S0):
+        if self.S0 is None:
             raise ValueError("time_to_reach needs a run with a crawler (S0 is None)")
-        side = np.sign(S0 - s_target)
-        if side == 0:
-            return 0.0
-        beyond = np.nonzero(np.sign(s - s_target) != side)[0]
-        if beyond.size == 0:
-            return None
-        i = beyond[0]
-        f = (S0 if i == 0 else s[i - 1]) - s_target
-        g = s[i] - s_target
-        return float(self.t[i - 1] + (self.t[i] - self.t[i - 1]) * f / (f - g))
+        target = float(s_target)
+        if self.S0 == target:
+            return float(self.t[0])
+        Lc, L = self.params.string_length, self.params.length
+        J = round(target / Lc)
+        if 0 <= J <= self.params.n_particles - 1 and abs(target - J * Lc) <= 1e-9 * Lc:
+            return self._time_at_joint(J)
+        marks = self.marks
+        for value, t in marks.items():
+            if abs(value - target) <= 1e-9 * L:
+                return t
+        have = ", ".join(f"{v:g}" for v in marks) or "none"
+        raise ValueError(f"s_target={s_target!r} m is neither on a joint (every {Lc:g} m) nor a mark this run "
+                         f"timed (marks: {have} m); rerun with simulate(..., marks=({target:g},)) to time it")
+
+    def _time_at_joint(self, J: int) -> float | None:
+        """First time the crawler reached joint J: crossing it, arriving there, or stuck there."""
+        hits = self.crossings["t"][self.crossings["joint"] == J]
+        if hits.size:
+            return float(hits.min())
+        N = self.params.n_particles
+        if (J == 0 and self.end == "mother") or (J == N - 1 and self.end == "subsatellite"):
+            return self.t_final
+        stuck = self.stats.get("stuck")
+        if self.end == "stuck" and stuck is not None and stuck.get("joint") == J:
+            return self.t_final
+        return None
 
     @property
     def heading(self) -> str | None:
@@ -237,9 +280,10 @@ class SimulationResult:
         """First time (s) the crawler is within ``distance`` m (along the tether) of the end body it
         heads for (:attr:`heading`): 0.0 if it starts there, None if it never gets there.
 
-        Interpolated linearly between output samples (see :meth:`time_to_reach`). Unlike the
-        arrival, this first approach is well-conditioned: the late phase next to an end body,
-        where the tether buckles, comes after it.
+        Located on the integrator's dense output (see :meth:`time_to_reach`; the default
+        distance is timed by every run). Unlike the arrival, this first approach is
+        well-conditioned: the late phase next to an end body, where the tether buckles, comes
+        after it.
         """
         d = float(distance)
         if not (d > 0.0 and np.isfinite(d)):
@@ -269,20 +313,15 @@ class SimulationResult:
         """Where strings went slack (:attr:`slack_flags`): for the rigid tether where a string had
         to push (negative tension), for the elastic one where a string was not stretched.
 
-        Evaluated at the output samples only, so a brief slack spell between two samples is
-        missed: refine ``dt_out`` to resolve the onset.
-
-        Returns a dict with ``first_time`` (s or None), ``first_string`` (1..N-1 or None: the most
-        compressed one for the rigid tether, the first slack one for the elastic), ``fraction``
-        (share of output samples with some string slack) and ``min_tension`` (N).
+        Returns a dict with ``first_time`` (s or None) and ``first_string`` (1..N-1 or None), the
+        first such instant and string located by the integrator on its dense output (not on the
+        output grid), ``fraction`` (share of output samples with some string slack) and
+        ``min_tension`` (N, over the output samples).
         """
-        neg = self.slack_flags
-        rows = np.nonzero(neg.any(axis=1))[0]
-        if rows.size == 0:
-            return {"first_time": None, "first_string": None, "fraction": 0.0, "min_tension": self.min_tension}
-        i = rows[0]
-        j = int(np.argmin(self.tension[i])) if self.params.tether == "rigid" else int(np.argmax(neg[i]))
-        return {"first_time": float(self.t[i]), "first_string": j + 1,
+        ev = self.events[self.events["kind"] == "first_slack"]
+        rows = np.nonzero(self.slack_flags.any(axis=1))[0]
+        first = (float(ev["t"][0]), int(ev["index"][0])) if ev.size else (None, None)
+        return {"first_time": first[0], "first_string": first[1],
                 "fraction": float(rows.size / self.t.size), "min_tension": self.min_tension}
 
     def body(self, name: str, frame: str = "orbiting") -> np.ndarray:
@@ -315,7 +354,7 @@ class SimulationResult:
     # -- persistence ---------------------------------------------------------------------
     _ARRAYS = ("t", "Y", "k", "sigma", "s", "tension", "energy", "angular_momentum", "jacobi",
                "residual", "strain_energy", "dissipated", "drive_work", "friction_loss", "drive_force", "is_event",
-               "crossings")
+               "crossings", "events")
 
     def save(self, path) -> Path:
         """Write every array and the metadata to a ``.npz`` file (lossless); returns the path.

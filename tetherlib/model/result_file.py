@@ -18,7 +18,7 @@ import numpy as np
 
 from .params import TetherParams
 from .outputs import check_output_file
-from .result import CROSSING_DTYPE, SimulationResult
+from .result import CROSSING_DTYPE, EVENT_DTYPE, SimulationResult
 
 #: the arrays every file has held since the first version; any other name of
 #: ``SimulationResult._ARRAYS`` (``dissipated``, ``drive_work``, ``friction_loss``, ...) was added
@@ -162,6 +162,11 @@ def read(cls: type[SimulationResult], path, max_bytes: float = MAX_LOAD_BYTES) -
                 _check_array(a, shape, dtype, n, N, where)
         arrays = {a: _read_member(zf, a, where) if a in members else np.zeros(n) for a in cls._ARRAYS}
     arrays["crossings"] = _as_crossings(arrays["crossings"])
+    if "events" not in members:  # written before events were located (an older version)
+        arrays["events"] = np.zeros(0, dtype=EVENT_DTYPE)
+    elif arrays["events"].dtype != EVENT_DTYPE:
+        raise ValueError(f"{where}: array 'events' is a table of {arrays['events'].dtype}, not of "
+                         f"{EVENT_DTYPE} (written by another version?)")
     if arrays["k"].size and not (0 <= arrays["k"].min() and arrays["k"].max() <= N - 1):
         raise ValueError(f"{where}: array 'k' holds string indices outside 0..{N - 1} (n_particles={N})")
     return cls(params=params, S0=meta["S0"], end=meta["end"], t_final=meta["t_final"],

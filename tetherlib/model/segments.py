@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core import drive as cd
 from ..core import integrator as ci
+from ..core import monitor as cm
 from ..core.crossing import STUCK, cross_joint
 from ..core.dynamics import crawler_sigma, diagnose, drive_forces
 from ..core.geometry import bend_angle, joint_geometry
@@ -23,7 +24,7 @@ from ..core.system import ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRICTION, DRIVE_NO
 from . import drive as md
 from . import invariants as inv
 from .params import TetherParams
-from .result import CROSSING_DTYPE, SimulationResult
+from .result import CROSSING_DTYPE, EVENT_DTYPE, SimulationResult
 
 #: status of an integrator that stopped because the user interrupted the run
 INTERRUPTED = -100
@@ -75,7 +76,8 @@ def crossing_record(t, J, forward, pre, post, sys: System, bend, sdot_before, sd
 
 
 def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: Integrate,
-                 crossing_name: str = "elastic", joined: str | None = None) -> RunLog:
+                 crossing_name: str = "elastic", joined: str | None = None,
+                 mon: np.ndarray | None = None) -> RunLog:
     """Run from (t = 0, Y, k) to an end body, ``t_end``, a stuck crawler or a failure.
 
     Parameters
@@ -93,6 +95,9 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         Name of the crossing map, for messages.
     joined : str or None
         The end body the crawler joins at t = 0 (the run then ends at once).
+    mon : ndarray or None
+        The run's monitor (``tetherlib.core.monitor``), shared with ``integrate``: the driver
+        times the arc marks that lie on a joint when the crawler reaches that joint.
 
     Returns
     -------
@@ -141,6 +146,8 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
             break
         forward = out.status == ci.EVENT_FORWARD
         J = k if forward else k - 1
+        if mon is not None:
+            _time_joint_marks(mon, J, t, sys.Lc)
         if stop.reached(t):  # at a joint as it comes to rest there
             log.end = stop.end
             log.sample(t, Y, k)
@@ -173,6 +180,28 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         log.sample(t, Y, k)
     log.t_final = float(t)
     return log
+
+
+def _time_joint_marks(mon: np.ndarray, J: int, t: float, Lc: float) -> None:
+    """The crawler reached joint J at time t (s): time the arc marks that lie on it."""
+    for i in range((mon.size - cm.MON_MARKS) // 2):
+        slot = cm.MON_MARKS + 2 * i
+        if math.isnan(mon[slot + 1]) and abs(mon[slot] - J * Lc) <= cm.ON_JOINT * Lc:
+            mon[slot + 1] = t
+
+
+def monitor_events(mon: np.ndarray | None) -> np.ndarray:
+    """The events a run's monitor holds, as rows of ``EVENT_DTYPE`` in time order: the first slack
+    string (``first_slack``, index = string) and every arc mark (``mark``, index = its number,
+    value = its arc length in m, t = NaN when it was not reached)."""
+    rows = []
+    if mon is not None:
+        if not math.isnan(mon[cm.MON_SLACK_T]):
+            rows.append(("first_slack", mon[cm.MON_SLACK_T], int(mon[cm.MON_SLACK_J]), math.nan))
+        for i in range((mon.size - cm.MON_MARKS) // 2):
+            slot = cm.MON_MARKS + 2 * i
+            rows.append(("mark", mon[slot + 1], i, mon[slot]))
+    return np.array(rows, dtype=EVENT_DTYPE)
 
 
 def _stuck_record(Y: np.ndarray, J: int, k: int, sys: System, reason: str) -> dict:
@@ -216,9 +245,10 @@ class _DriveStop:
 
 
 def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, max_residual: float,
-                   stats: dict) -> SimulationResult:
+                   stats: dict, mon: np.ndarray | None = None) -> SimulationResult:
     """The result of a run: the integrator's output ``samples`` (t, Y, k arrays) merged with the
-    event samples of ``log`` in time order, diagnosed (tensions, sigma, residual, invariants)."""
+    event samples of ``log`` in time order, diagnosed (tensions, sigma, residual, invariants),
+    with the events of the run's monitor ``mon``."""
     t_grid, Y_grid, k_grid = samples
     n_grid = len(t_grid)
     M = sys.m.shape[0]
@@ -254,6 +284,6 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
         energy=inv.energy(Ys, m, n, mu, R0) + strain,
         angular_momentum=inv.angular_momentum(Ys, m, n, R0),
         jacobi=inv.jacobi_linear(Ys, m, n) + strain, strain_energy=strain, residual=res, **work, drive_force=force,
-        is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE),
+        is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE), events=monitor_events(mon),
         end=log.end, t_final=log.t_final, max_residual=float(max_residual),
         stats=stats if log.stuck is None else dict(stats, stuck=log.stuck))

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..core import integrator as ci
 from ..core import verlet
+from ..core.monitor import new_monitor
 from ..core.dynamics import crawler_sigma, residual
 from . import drive
 from . import options as opt
@@ -28,7 +29,8 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
              max_step: float | None = None, proj_tol: float = opt.PROJ_TOL,
              max_steps: int | None = None, progress: bool = False,
              initial: tuple[np.ndarray, int] | None = None,
-             max_output_bytes: float = MAX_OUTPUT_BYTES, method: str | None = None) -> SimulationResult:
+             max_output_bytes: float = MAX_OUTPUT_BYTES, method: str | None = None,
+             marks=None) -> SimulationResult:
     """Simulate the tether and crawler from the straight equilibrium (``docs/model.md``).
 
     Parameters
@@ -67,6 +69,10 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         while every string is taut, ``verlet.SLACK_STEP_FRACTION / omega_max`` from the first
         slack string on, each step cut at slack/taut switches; ``max_step`` if smaller; rtol and
         atol unused). None: ``options.default_method``.
+    marks : sequence of float or None
+        Arc lengths from the mother (m, 0..L) whose first passage the integrator times on its
+        dense output (``SimulationResult.time_to_reach``, ``.marks``); a joint needs no mark.
+        ``options.WITHIN`` from either end body (the "first within 100 m") is always timed.
 
     Returns
     -------
@@ -93,22 +99,46 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"], method,
                                   budget_is_default=max_steps is None)
     Y0 = with_accumulators(run["Y"], sys)
+    mon = stepper.mon = new_monitor(check_marks(params, marks) if run["k"] > 0 else ())
     with _SigintFlag() as flag:
         stepper.interrupted = flag
         try:
             log = run_segments(sys, Y0, run["k"], run["t_end"], stepper,
-                               crossing_name=params.crossing, joined=run["joined"])
+                               crossing_name=params.crossing, joined=run["joined"], mon=mon)
         finally:
             stepper.close()
     stepper.stats["wall_time"] = time.perf_counter() - wall0
     n = stepper.i_out
     result = collect_result(params, run["S0"], sys, (stepper.grid[:n], stepper.out_Y[:n], stepper.grid_k[:n]),
-                            log, stepper.max_residual, stepper.stats)
+                            log, stepper.max_residual, stepper.stats, mon)
     if log.end == "interrupted":
         raise SimulationInterrupted(log.failure + "; the partial result is on this exception's .result", result)
     if log.failure is not None:
         raise SimulationError(log.failure + "; the partial result is on this exception's .result", result)
     return result
+
+
+#: most arc marks one run times
+MAX_MARKS = 1000
+
+
+def check_marks(params: TetherParams, marks) -> tuple[float, ...]:
+    """The arc marks of a run (``simulate``'s ``marks``), checked: finite, 0 <= s <= L, at most
+    ``MAX_MARKS``; ``options.WITHIN`` from either end body comes first, always."""
+    L = params.length
+    within = (min(opt.WITHIN, L), max(L - opt.WITHIN, 0.0))
+    if marks is None:
+        return within
+    try:
+        values = [float(m) for m in marks]
+    except (TypeError, ValueError):
+        raise ValueError(f"marks={marks!r} must be a sequence of arc lengths from the mother, m") from None
+    if len(values) > MAX_MARKS:
+        raise ValueError(f"marks has {len(values)} entries; at most {MAX_MARKS} are allowed")
+    for v in values:
+        if not (math.isfinite(v) and 0.0 <= v <= L):
+            raise ValueError(f"marks holds {v!r}; every mark must be an arc length 0 <= s <= length={L:g} m")
+    return within + tuple(v for v in values if v not in within)
 
 
 def control(sys, params: TetherParams, rtol: float, atol: float, max_step: float, proj_tol: float) -> ci.Control:
@@ -261,6 +291,7 @@ class _CompiledIntegrator:
         self.stats = {"steps": 0, "rhs_evaluations": 0, "projections": 0, "segments": 0}
         self.max_residual = 0.0
         self.interrupted = None
+        self.mon = new_monitor(())  #: the run's monitor (``tetherlib.core.monitor``), set by simulate
         self.bar = None
         if progress:
             from tqdm.auto import tqdm
@@ -274,10 +305,10 @@ class _CompiledIntegrator:
             if self.method == "verlet":
                 seg = verlet.integrate_segment(t, Y, t_stop, self.h, self.h_slack, k, self.sys,
                                                min(self.chunk, left),
-                                               self.grid, self.out_Y, self.i_out)
+                                               self.grid, self.out_Y, self.i_out, self.mon)
             else:
                 seg = ci.integrate_segment(t, Y, t_stop, self.h, k, self.sys, self.ctl,
-                                           min(self.chunk, left), self.grid, self.out_Y, self.i_out)
+                                           min(self.chunk, left), self.grid, self.out_Y, self.i_out, self.mon)
             self.grid_k[self.i_out:seg.i_out] = k
             self.i_out, self.h = seg.i_out, seg.h
             self.stats["steps"] += seg.n_steps
