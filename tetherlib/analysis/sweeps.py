@@ -31,6 +31,7 @@ from ..model.initial import check_s0
 from ..model.outputs import check_output_file, finite_json, plain_message
 from ..model.params import TetherParams, _check_positive
 from ..model.result import SimulationError
+from ..model.roundoff import perturbation
 from ..model.simulate import simulate
 from . import sweep_files
 from .sweep_files import SweepFileBusy, SweepFileWarning  # noqa: F401 -- part of this module's API
@@ -104,7 +105,8 @@ def code_fingerprint() -> str:
     relative path and content, plus ``RECORD_LAYOUT``: a stored record made by other code or
     in another layout is not resumed.
     """
-    h = hashlib.sha1(f"layout {RECORD_LAYOUT}\n".encode())
+    # a perturbed run (tetherlib.model.roundoff) is another computation: its records are its own
+    h = hashlib.sha1(f"layout {RECORD_LAYOUT}\nroundoff {perturbation()!r}\n".encode())
     pkg = Path(__file__).resolve().parent.parent
     files = sorted(f for d in _RECORD_SOURCES for f in (pkg / d).rglob("*.py"))
     for f in files + [Path(__file__).resolve()]:

@@ -8,7 +8,7 @@ model is one kernel module plus a branch here:
 - ``restore(Y, k, sys, tol)``: project the state back onto the constraints;
 - ``tensions(t, Y, k, sys, out)``: string tensions, N;
 - ``drive_forces(ts, Ys, ks, sys, force, friction)``: the crawler's drive and friction forces, N;
-- ``string_coordinate(p_prev, p_next, c, sys)``: where the crawler is along its string, m.
+- ``string_coordinate(p_prev, p_next, c, sys, k)``: where the crawler is along its string, m.
 """
 from __future__ import annotations
 
@@ -18,7 +18,8 @@ import numpy as np
 from numba import njit
 
 from . import drive, elastic, elastic_drive, rigid, rigid_drive
-from .system import ACC_DISSIPATED, DRIVE_NONE, DRIVE_SPEED, TETHER_ELASTIC
+from .monitor import MODE_CAPTURE, MODE_TAUT
+from .system import ACC_DISSIPATED, DRIVE_NONE, DRIVE_SPEED, TETHER_ELASTIC, TETHER_SLACK
 
 
 @njit(cache=True)
@@ -32,7 +33,18 @@ def _rigid_accel(t, pos, vel, k, sys, acc):
 
 @njit(cache=True)
 def rhs(t, Y, F, k, sys):
-    """Time derivative of the state Y (shape (2M + n_acc, 2)) at time t (s) into F."""
+    """Time derivative of the state Y (shape (2M + n_acc, 2)) at time t (s) into F; a crawler
+    captured at joint J (``sys.capture``) moves with particle J: its row copies J's."""
+    _rhs(t, Y, F, k, sys)
+    J = sys.capture[0]
+    if J >= 0:
+        M = sys.minv.shape[0]
+        F[M + M - 1, 0] = F[M + J, 0]
+        F[M + M - 1, 1] = F[M + J, 1]
+
+
+@njit(cache=True)
+def _rhs(t, Y, F, k, sys):
     if sys.tether == TETHER_ELASTIC:
         if sys.drive == DRIVE_NONE or k == 0:
             elastic.rhs(t, Y, F, k, sys)
@@ -70,17 +82,19 @@ def _velocities(Y, F, M):
 
 
 @njit(cache=True)
-def string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys):
-    """Position of the crawler along its string from the string's first particle p0 to p1, m.
+def string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys, k):
+    """Position of the crawler along its string k from the string's first particle p0 to p1, m.
 
-    Rigid: the projection of c - p0 on the string (its length is Lc). Elastic: the material
-    coordinate Lc (w . d) / |d|^2, unstretched metres of tether, so that the joints are at 0
-    and Lc however the string is stretched.
+    Rigid: the projection of c - p0 on the string (its length is Lc). Elastic, and a slack
+    string of the slack tether: the material coordinate Lc (w . d) / |d|^2, metres of tether
+    (unstretched), so that the joints are at 0 and Lc however long the chord is; on a taut string
+    of the slack tether both are the same, and the rigid one is used (its numbers are the rigid
+    model's).
     """
     dx = p1x - p0x
     dy = p1y - p0y
     wd = (cx - p0x) * dx + (cy - p0y) * dy
-    if sys.tether == TETHER_ELASTIC:
+    if sys.tether == TETHER_ELASTIC or (sys.tether == TETHER_SLACK and sys.taut[k - 1] == 0.0):
         return sys.Lc * wd / (dx * dx + dy * dy)
     return wd / math.sqrt(dx * dx + dy * dy)
 
@@ -89,7 +103,7 @@ def string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys):
 def crawler_sigma(pos, k, sys):
     """``string_coordinate`` of the crawler on string k for the positions ``pos`` (M, 2), m."""
     N = sys.minv.shape[0] - 1
-    return string_coordinate(pos[k - 1, 0], pos[k - 1, 1], pos[k, 0], pos[k, 1], pos[N, 0], pos[N, 1], sys)
+    return string_coordinate(pos[k - 1, 0], pos[k - 1, 1], pos[k, 0], pos[k, 1], pos[N, 0], pos[N, 1], sys, k)
 
 
 @njit(cache=True)
@@ -101,15 +115,34 @@ def residual(Y, k, sys):
         return elastic.residual(Y[:sys.minv.shape[0]], k)
     if sys.drive == DRIVE_SPEED and drive.has_clock(Y, sys):
         return rigid_drive.residual(drive.clock(Y, sys), Y[:sys.minv.shape[0]], k, sys)
+    if sys.tether == TETHER_SLACK:
+        return rigid.chain_residual(Y[:sys.minv.shape[0]], k, sys)
     return rigid.residual(Y[:sys.minv.shape[0]], k, sys.Lc)
 
 
 @njit(cache=True)
-def restore(Y, k, sys, tol):
-    """Project positions (Newton, up to 5 iterations) and velocities back onto the constraints.
+def sync_capture(Y, sys):
+    """A captured crawler (``sys.capture``) is where particle J is and moves with it: its rows
+    set to J's after anything that changed J's alone (a projection, an impulse)."""
+    J = sys.capture[0]
+    if J >= 0:
+        M = sys.minv.shape[0]
+        for c in range(2):
+            Y[M - 1, c] = Y[J, c]
+            Y[2 * M - 1, c] = Y[M + J, c]
 
-    Returns the positions' residual after the projection, m.
-    """
+
+@njit(cache=True)
+def restore(Y, k, sys, tol):
+    """Project positions (Newton, up to 5 iterations) and velocities back onto the constraints
+    (a captured crawler kept on its joint); returns the positions' residual after it, m."""
+    r = _restore(Y, k, sys, tol)
+    sync_capture(Y, sys)
+    return r
+
+
+@njit(cache=True)
+def _restore(Y, k, sys, tol):
     M = sys.minv.shape[0]
     if sys.tether == TETHER_ELASTIC:
         if sys.drive == DRIVE_SPEED and drive.has_clock(Y, sys):
@@ -141,12 +174,28 @@ def tensions(t, Y, k, sys, acc, out):
 
 
 @njit(cache=True)
-def diagnose(ts, Ys, ks, sys, tension, sigma, res):
+def _set_modes(sys, modes, i):
+    # the mode of sample i (``monitor.write_mode`` rows): the capture and the string modes
+    J = sys.capture[0]
+    if J >= 0:
+        sys.minv[J] = 1.0 / sys.m[J]
+    J = int(modes[i, MODE_CAPTURE])
+    sys.capture[0] = J
+    if J >= 0:
+        sys.minv[J] = 1.0 / (sys.m[J] + sys.m[sys.m.shape[0] - 1])
+    for j in range(modes.shape[1] - MODE_TAUT):
+        sys.taut[j] = modes[i, MODE_TAUT + j]
+
+
+@njit(cache=True)
+def diagnose(ts, Ys, ks, sys, tension, sigma, res, modes):
     """Per stored sample (times ``ts``, s): string tensions (N), the crawler's sigma on its
-    string (m; NaN without a crawler) and the constraint residual (m)."""
+    string (m; NaN without a crawler) and the constraint residual (m); ``modes`` the run's mode
+    of each sample (rows of ``tetherlib.core.monitor.write_mode``: capture, string modes)."""
     M = sys.minv.shape[0]
     acc = np.zeros((M, 2))
     for i in range(Ys.shape[0]):
+        _set_modes(sys, modes, i)
         k = ks[i]
         tensions(ts[i], Ys[i], k, sys, acc, tension[i])
         sigma[i] = crawler_sigma(Ys[i, :M], k, sys) if k > 0 else np.nan
@@ -156,12 +205,14 @@ def diagnose(ts, Ys, ks, sys, tension, sigma, res):
 
 
 @njit(cache=True)
-def drive_forces(ts, Ys, ks, sys, force, friction):
+def drive_forces(ts, Ys, ks, sys, force, friction, modes):
     """Per stored sample: the drive's force and the friction force on the crawler along its
-    string (N; > 0 toward the subsatellite; 0 without a drive or a crawler)."""
+    string (N; > 0 toward the subsatellite; 0 without a drive or a crawler); ``modes`` as in
+    ``diagnose``."""
     M = sys.minv.shape[0]
     acc = np.zeros((M, 2))
     for i in range(Ys.shape[0]):
+        _set_modes(sys, modes, i)
         force[i] = friction[i] = 0.0
         if sys.drive == DRIVE_NONE or ks[i] == 0:
             continue

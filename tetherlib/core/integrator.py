@@ -19,9 +19,12 @@ from typing import NamedTuple
 
 from . import dop853
 from .dynamics import crawler_sigma, residual, restore, rhs, string_coordinate
-from .monitor import (MON_MARKS, MON_SLACK_J, MON_SLACK_T, mark_target, n_marks, slack_measure,
-                      watching_slack)
-from .system import TETHER_ELASTIC
+from . import capture as cc
+from . import slack as sl
+from .monitor import (MON_LOSS, MON_MARKS, MON_N_PIVOT, MON_N_RELEASE, MON_N_SNAP, MON_SLACK_J, MON_SLACK_T,
+                      mark_target,
+                      n_marks, slack_measure, watching_slack, write_mode)
+from .system import ACC_DRIVE_WORK, DRIVE_SPEED, TETHER_ELASTIC, TETHER_SLACK
 
 N_STAGES = dop853.N_STAGES
 COEFFS = tuple(np.ascontiguousarray(a, dtype=np.float64)
@@ -72,12 +75,22 @@ FAIL_NOT_FINITE = -2
 FAIL_MAX_STEPS = -3
 FAIL_PROJECTION = -4
 FAIL_ZENO = -5
+FAIL_MODES = -6
+#: internal status: a string of the slack tether goes slack or snaps taut inside the step
+_MODE_SWITCH = 10
+_RELEASE = 1
+_SNAP = 2
+#: most mode switches of the slack tether without time advancing by MODE_DT, before it fails
+MAX_MODE_PILEUP = 100_000
+MODE_DT = 1e-9
 STATUS_TEXT = {
     FAIL_STEP_TOO_SMALL: "the step size fell below the round-off limit",
     FAIL_NOT_FINITE: "the state or its derivative became non-finite",
     FAIL_MAX_STEPS: "the step budget (max_steps) was used up",
     FAIL_PROJECTION: "the projection onto the constraints did not converge",
     FAIL_ZENO: "the crawler re-crossed its joint at once (trapped at a kink: crossings would pile up)",
+    FAIL_MODES: "the slack tether's strings switched between slack and taut without end at one instant, "
+                "or their complementarity problem found no solution",
 }
 
 SAFETY = 0.9
@@ -163,7 +176,7 @@ def _dense_sigma(Fd, Y, x, k, N, rows, sys):
                 else:
                     v *= 1.0 - x
             rows[r, c] = v + Y[i, c]
-    return string_coordinate(rows[0, 0], rows[0, 1], rows[1, 0], rows[1, 1], rows[2, 0], rows[2, 1], sys)
+    return string_coordinate(rows[0, 0], rows[0, 1], rows[1, 0], rows[1, 1], rows[2, 0], rows[2, 1], sys, k)
 
 
 @njit(cache=True)
@@ -301,6 +314,214 @@ def _locate_slack(Fd, Y, t, hh, k, sys, state, F, g0, g1):
 
 
 @njit(cache=True)
+def _dense_point(Fd, Y, x, i):
+    """Row i (a position or velocity, 2 components) of the dense output at fraction x."""
+    out0 = 0.0
+    out1 = 0.0
+    for q in range(6, -1, -1):
+        out0 += Fd[q, i, 0]
+        out1 += Fd[q, i, 1]
+        if (6 - q) % 2 == 0:
+            out0 *= x
+            out1 *= x
+        else:
+            out0 *= 1.0 - x
+            out1 *= 1.0 - x
+    return out0 + Y[i, 0], out1 + Y[i, 1]
+
+
+@njit(cache=True)
+def _excess(Fd, Y, x, j, L2):
+    # (l_j^2 - Lc^2) / 2 of string j on the dense output at fraction x, m^2
+    ax, ay = _dense_point(Fd, Y, x, j - 1)
+    bx, by = _dense_point(Fd, Y, x, j)
+    return 0.5 * ((bx - ax) ** 2 + (by - ay) ** 2 - L2)
+
+
+@njit(cache=True)
+def _snap_candidates(Y, Ynew, hh, sys, cand):
+    """Mark in ``cand`` the slack strings that may pass Lc within the step from Y to Ynew (of
+    length hh, s): past Lc at its end, or near enough that their rate at either end could take
+    them there and back inside it (a bound as the crawler's). Returns how many."""
+    M = sys.minv.shape[0]
+    L2 = sys.Lc * sys.Lc
+    tol = sl.SNAP_TOL * L2
+    n = 0
+    for j in range(1, M - 1):
+        cand[j - 1] = False
+        if sys.taut[j - 1] != 0.0:
+            continue
+        g0 = 0.5 * ((Y[j, 0] - Y[j - 1, 0]) ** 2 + (Y[j, 1] - Y[j - 1, 1]) ** 2 - L2)
+        g1 = 0.5 * ((Ynew[j, 0] - Ynew[j - 1, 0]) ** 2 + (Ynew[j, 1] - Ynew[j - 1, 1]) ** 2 - L2)
+        r0 = sl.string_rate(Y[:M], Y[M:2 * M], j)
+        r1 = sl.string_rate(Ynew[:M], Ynew[M:2 * M], j)
+        if max(g0, g1) + 0.5 * hh * (abs(r0) + abs(r1)) > tol:
+            cand[j - 1] = True
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _locate_snap(Fd, Y, sys, cand):
+    """The earliest fraction of the step at which a candidate slack string (``cand``) reaches Lc
+    (its excess passes ``slack.SNAP_TOL``), on its near side, and the string; (2.0, 0) if none
+    does. Each is scanned at N_SCAN points first, so that an excursion past Lc and back inside the
+    step is caught, and a string starting on Lc (one that has just bounced) is timed where it comes
+    back, not where it left."""
+    L2 = sys.Lc * sys.Lc
+    tol = sl.SNAP_TOL * L2
+    M = sys.minv.shape[0]
+    best, jb = 2.0, 0
+    for j in range(1, M - 1):
+        if not cand[j - 1]:
+            continue
+        armed = True  # below Lc: the next passage upward is the snap
+        if _excess(Fd, Y, 0.0, j, L2) > tol:
+            if sl.string_rate(Y[:M], Y[M:2 * M], j) > 0.0:  # past Lc and lengthening: at once
+                best, jb = 0.0, j
+                break
+            armed = False  # on Lc and leaving it (it has just bounced): wait until it is below
+        xa = 0.0
+        for i in range(1, N_SCAN + 1):
+            xb = i / N_SCAN
+            if xa >= best:
+                break
+            above = _excess(Fd, Y, xb, j, L2) > tol
+            if above and not armed:
+                # it left Lc shortening and is past it again: a bounce too slow for the scan;
+                # its lowest point (the excess is unimodal there) brackets the return
+                lo, hi = xa, xb
+                for _ in range(60):
+                    m1, m2 = lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0
+                    if _excess(Fd, Y, m1, j, L2) < _excess(Fd, Y, m2, j, L2):
+                        hi = m2
+                    else:
+                        lo = m1
+                    if hi - lo < 1e-15:
+                        break
+                if _excess(Fd, Y, lo, j, L2) > tol:  # it never got below: it snaps where it
+                    if lo < best:                     # turns to lengthen again
+                        best, jb = lo, j
+                    break
+                xa = lo
+                armed = True
+            if not above:
+                armed = True
+            elif armed:
+                for _ in range(60):  # bisection: the excess is smooth, its scale is not
+                    xm = 0.5 * (xa + xb)
+                    if _excess(Fd, Y, xm, j, L2) > tol:
+                        xb = xm
+                    else:
+                        xa = xm
+                    if xb - xa < 1e-15:
+                        break
+                if xa < best:
+                    best, jb = xa, j
+                break
+            xa = xb
+    return best, jb
+
+
+@njit(cache=True)
+def _locate_release(Fd, Y, t, hh, k, sys, state, F, x_max):
+    """The earliest fraction of the step (below x_max) at which a taut string's tension turns
+    negative (``slack.release_measure`` > 0, on its far side) and the string, by bisection on the
+    dense output (a solve at every point); (2.0, 0) if the measure is not positive at x_max."""
+    M = sys.minv.shape[0]
+    a, b = 0.0, min(x_max, 1.0)
+    _dense_eval(Fd, Y, b, state)
+    rhs(t + b * hh, state, F, k, sys)
+    if sl.release_measure(state[:M], sys)[0] <= 0.0:
+        return 2.0, 0
+    for _ in range(60):
+        x = 0.5 * (a + b)
+        _dense_eval(Fd, Y, x, state)
+        rhs(t + x * hh, state, F, k, sys)
+        if sl.release_measure(state[:M], sys)[0] > 0.0:
+            b = x
+        else:
+            a = x
+        if b - a < 1e-15:
+            break
+    _dense_eval(Fd, Y, b, state)
+    rhs(t + b * hh, state, F, k, sys)
+    return b, sl.release_measure(state[:M], sys)[1]
+
+
+@njit(cache=True)
+def _locate_free(Fd, Y, t, hh, sys, state, F, x_max):
+    """The earliest fraction of the step (below x_max) at which the captured crawler is let go
+    (``capture.free_measure`` > 0, on its far side) and which way, by bisection on the dense
+    output; (2.0, 0) if it is not let go by x_max."""
+    a, b = 0.0, min(x_max, 1.0)
+    _dense_eval(Fd, Y, b, state)
+    if cc.free_measure(t + b * hh, state, sys, F)[0] <= 0.0:
+        return 2.0, 0
+    for _ in range(60):
+        x = 0.5 * (a + b)
+        _dense_eval(Fd, Y, x, state)
+        if cc.free_measure(t + x * hh, state, sys, F)[0] > 0.0:
+            b = x
+        else:
+            a = x
+        if b - a < 1e-15:
+            break
+    _dense_eval(Fd, Y, b, state)
+    return b, cc.free_measure(t + b * hh, state, sys, F)[1]
+
+
+@njit(cache=True)
+def _settle_start(t, Y, k, sys, mon, closed, acc):
+    """The slack tether at the start of a segment (t = 0, after a crossing): its modes settled
+    (a crossing's jump can load a string into compression); releases counted and the first
+    one recorded. Returns False if the complementarity problem found no solution."""
+    M = sys.minv.shape[0]
+    before = sys.taut.copy()
+    piv, loss, work, n = sl.resolve(t, Y[:M], Y[M:2 * M], k, sys, closed, acc)
+    mon[MON_LOSS] += loss
+    mon[MON_N_SNAP] += n
+    mon[MON_N_PIVOT] += max(piv, 0)
+    if sys.drive == DRIVE_SPEED and Y.shape[0] > 2 * M:
+        Y[2 * M + ACC_DRIVE_WORK[0], ACC_DRIVE_WORK[1]] += work
+    if piv < 0:
+        return False
+    for j in range(before.shape[0]):
+        if before[j] != 0.0 and sys.taut[j] == 0.0:
+            mon[MON_N_RELEASE] += 1
+            if watching_slack(mon):
+                mon[MON_SLACK_T] = t
+                mon[MON_SLACK_J] = j + 1
+    return True
+
+
+@njit(cache=True)
+def _switch(t, Y, k, sys, mon, closed, acc, kind, j):
+    """Apply the slack tether's event of ``kind`` on string j at time t (s) to the state Y in
+    place: the modes, the impact's velocities, the loss ledger and the counts; False on failure."""
+    M = sys.minv.shape[0]
+    pos, vel = Y[:M], Y[M:2 * M]
+    if kind == _SNAP:
+        piv, loss, work = sl.snap(t, pos, vel, k, sys, j, closed)
+        if piv < 0:
+            return False
+        p2, loss2, work2, n = sl.resolve(t, pos, vel, k, sys, closed, acc)
+        mon[MON_LOSS] += loss + loss2
+        mon[MON_N_SNAP] += 1 + n
+        mon[MON_N_PIVOT] += piv + max(p2, 0)
+        if sys.drive == DRIVE_SPEED and Y.shape[0] > 2 * M:
+            Y[2 * M + ACC_DRIVE_WORK[0], ACC_DRIVE_WORK[1]] += work + work2
+        return p2 >= 0
+    piv = sl.release(t, pos, vel, k, sys, j, closed, acc)
+    mon[MON_N_RELEASE] += 1
+    mon[MON_N_PIVOT] += piv
+    if watching_slack(mon):
+        mon[MON_SLACK_T] = t
+        mon[MON_SLACK_J] = j
+    return piv >= 0
+
+
+@njit(cache=True)
 def _mark_fraction(Fd, Y, k, N, tgt, sig0, rows, sys):
     """First fraction of the step at which sigma passes ``tgt`` on the dense output (scanned at
     N_SCAN points, then located), or 2.0 if it does not."""
@@ -315,13 +536,16 @@ def _mark_fraction(Fd, Y, k, N, tgt, sig0, rows, sys):
 
 
 @njit(cache=True)
-def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, i_out, mon):
+def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, i_out, mon, out_mode):
     """Integrate from (t0, Y0) with the crawler on string k until t_stop or a joint.
 
-    Fills out_Y[i] for every requested output time t_out[i] passed (from index i_out on); stops
-    with FAIL_MAX_STEPS after ``max_steps`` accepted steps (the caller may go on from there).
-    Fills the monitor ``mon`` (``tetherlib.core.monitor``): the first slack string and the arc
-    marks reached, located on the dense output. Returns a ``Segment``.
+    Fills out_Y[i] for every requested output time t_out[i] passed (from index i_out on), and
+    out_mode[i] with the run's mode there (``monitor.write_mode``); stops with FAIL_MAX_STEPS
+    after ``max_steps`` accepted steps (the caller may go on from there). Fills the monitor
+    ``mon`` (``tetherlib.core.monitor``): the first slack string and the arc marks reached,
+    located on the dense output. The slack tether's strings go slack and snap taut inside the
+    segment (``tetherlib.core.slack``), at events located on the dense output; the step goes on
+    from there. Returns a ``Segment``.
     """
     A, Bc, C, E3, E5, D = COEFFS
     rtol, atol_pos, atol_vel, atol_acc, max_step, proj_tol = ctl
@@ -339,10 +563,23 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
     n_steps = 0
     n_rhs = 1
     n_proj = 0
+    slack = sys.tether == TETHER_SLACK
+    closed = np.zeros(max(M - 2, 1))
+    cand = np.zeros(max(M - 2, 1), dtype=np.bool_)
+    acc_m = np.zeros((M, 2))
+    if slack and not _settle_start(t, Y, k, sys, mon, closed, acc_m):
+        return Segment(FAIL_MODES, t, Y, h0, i_out, 0, 1, 0, 0.0)
     max_res = residual(Y, k, sys)
+    captured = sys.capture[0] >= 0
+    if captured:
+        g_free, way = cc.free_measure(t, Y, sys, Fmon)
+        if g_free > 0.0:  # let go at once
+            return Segment(way, t, Y, h0, i_out, 0, 5, 0, max_res)
     rhs(t, Y, K[0], k, sys)
+    t_pile = t
+    n_pile = 0
     g_prev = -1.0
-    if watching_slack(mon):
+    if watching_slack(mon) and not slack:
         g_prev, j_prev = slack_measure(Y[:M], sys)
         if g_prev > 0.0:  # slack from the start of the segment (a crossing's jump, or the start)
             mon[MON_SLACK_T] = t
@@ -403,10 +640,17 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
             rejected = True
         n_steps += 1
         # -- monitors: measured at the step's end from its last stage (sys.lam is that solve's)
-        watch = watching_slack(mon)
+        watch = watching_slack(mon) and not slack  # (the slack tether records its releases)
         g_end = -1.0
         if watch:
             g_end = slack_measure(Ynew[:M], sys)[0]
+        rel_end = -1.0
+        n_cand = 0
+        if slack:
+            rel_end = sl.release_measure(Ynew[:M], sys)[0]
+            n_cand = _snap_candidates(Y, Ynew, hh, sys, cand)
+        mode_now = rel_end > 0.0 or n_cand > 0
+        free_now = captured and cc.free_measure(t_new, Ynew, sys, Fmon)[0] > 0.0
         # -- events: the crawler reaches an end of its string ---------------------------
         # The dense output is scanned whenever the crawler could have reached an end within
         # the step (a bound from its speed and acceleration at the step start), so that an
@@ -428,13 +672,30 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
                                             min(abs(sig - tgt), abs(sig_new - tgt)) <= reach):
                     near_mark = True
         slack_now = watch and g_end > 0.0
-        if dense or near or near_mark or slack_now:
+        if dense or near or near_mark or slack_now or mode_now or free_now:
             _dense_coeffs(K, t, Y, Ynew, hh, A, C, D, Fd, tmp, k, sys)
             n_rhs += 3
             if near:
                 status, x_ev = _find_event(Fd, Y, k, M - 1, Lc, sig, rows, sys)
                 if status == FAIL_ZENO:
                     return Segment(FAIL_ZENO, t, Y, h, i_out, n_steps, n_rhs, n_proj, max_res)
+            kind = 0
+            j_mode = 0
+            if mode_now:  # the earliest snap or release, if before the crawler's joint
+                x_m, j_mode = _locate_snap(Fd, Y, sys, cand) if n_cand > 0 else (2.0, 0)
+                kind = _SNAP
+                if rel_end > 0.0 or x_m < 1.0:  # (a snap can come before a release)
+                    x_r, j_r = _locate_release(Fd, Y, t, hh, k, sys, tmp, Fmon, x_m)
+                    if x_r < x_m:
+                        x_m, j_mode, kind = x_r, j_r, _RELEASE
+                if x_m <= 1.0 and (status == REACHED_T_STOP or x_m < x_ev):
+                    status, x_ev = _MODE_SWITCH, x_m
+                else:
+                    kind = 0
+            if free_now:  # the captured crawler let go (a mode switch first, if earlier)
+                x_f, way = _locate_free(Fd, Y, t, hh, sys, tmp, Fmon, x_ev if status != REACHED_T_STOP else 1.0)
+                if x_f <= 1.0 and (status == REACHED_T_STOP or x_f < x_ev):
+                    status, x_ev = way, x_f
             if slack_now:
                 x_s, j_s = _locate_slack(Fd, Y, t, hh, k, sys, tmp, Fmon, g_prev, g_end)
                 if status == REACHED_T_STOP or x_s <= x_ev:
@@ -451,7 +712,30 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
             while i_out < t_out.shape[0] and t_out[i_out] <= t_new and (
                     status == REACHED_T_STOP or t_out[i_out] < t_ev):
                 _dense_eval(Fd, Y, (t_out[i_out] - t) / hh, out_Y[i_out])
+                write_mode(mon, sys, out_mode[i_out])
                 i_out += 1
+            if status == _MODE_SWITCH:
+                _dense_eval(Fd, Y, x_ev, Ynew)
+                if not _switch(t_ev, Ynew, k, sys, mon, closed, acc_m, kind, j_mode):
+                    return Segment(FAIL_MODES, t_ev, Ynew, h, i_out, n_steps, n_rhs, n_proj, max_res)
+                if t_ev - t_pile > MODE_DT:
+                    t_pile, n_pile = t_ev, 0
+                n_pile += 1
+                if n_pile > MAX_MODE_PILEUP:
+                    return Segment(FAIL_MODES, t_ev, Ynew, h, i_out, n_steps, n_rhs, n_proj, max_res)
+                res = residual(Ynew, k, sys)
+                if res > max_res:
+                    max_res = res
+                if res > proj_tol:
+                    restore(Ynew, k, sys, 0.1 * proj_tol)
+                    n_proj += 1
+                t = t_ev
+                Y[:, :] = Ynew
+                rhs(t, Y, K[0], k, sys)
+                n_rhs += 1
+                if k > 0:
+                    sig = _on_string(crawler_sigma(Y[:M], k, sys), Lc)
+                continue
             if status != REACHED_T_STOP:
                 _dense_eval(Fd, Y, x_ev, Ynew)
                 res = residual(Ynew, k, sys)

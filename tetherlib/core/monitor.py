@@ -7,6 +7,10 @@ it survives the segments and the joint crossings between them). Its slots:
   (1..N-1): for the rigid tether the first instant a tension turns negative (a string that
   pushes, where a real tether would go slack), for the elastic tether the first instant a
   string is no longer stretched (l <= Lc); NaN until it happens.
+- ``MON_LOSS``: the energy lost so far in impacts (the slack tether's snaps, the crawler's
+  captures at joints), J: a ledger, as these losses happen at instants, not at a rate;
+- ``MON_N_RELEASE``, ``MON_N_SNAP``, ``MON_N_PIVOT``: how many strings went slack and snapped
+  taut, and the pivots their complementarity problems took (slack tether);
 - from ``MON_MARKS`` on, two slots per arc-length mark: the mark s (m from the mother) and the
   first time the crawler's arc length reaches it (NaN until it does).
 
@@ -22,11 +26,15 @@ import math
 import numpy as np
 from numba import njit
 
-from .system import TETHER_ELASTIC
+from .system import TETHER_ELASTIC, TETHER_SLACK
 
 MON_SLACK_T = 0
 MON_SLACK_J = 1
-MON_MARKS = 2
+MON_LOSS = 2
+MON_N_RELEASE = 3
+MON_N_SNAP = 4
+MON_N_PIVOT = 5
+MON_MARKS = 6
 #: a mark within this fraction of Lc from a joint is on the joint (the driver times it there)
 ON_JOINT = 1e-9
 
@@ -35,6 +43,7 @@ def new_monitor(marks) -> np.ndarray:
     """A fresh monitor for the arc-length marks ``marks`` (m from the mother)."""
     marks = np.asarray(marks, dtype=float).ravel()
     mon = np.full(MON_MARKS + 2 * marks.size, np.nan)
+    mon[MON_LOSS] = mon[MON_N_RELEASE] = mon[MON_N_SNAP] = mon[MON_N_PIVOT] = 0.0
     mon[MON_MARKS::2] = marks
     return mon
 
@@ -94,6 +103,29 @@ def compression(pos, lam, n_strings):
             worst = g
             jw = j
     return worst, jw
+
+
+#: columns of the per-sample mode record before the taut flags: the loss ledger (J), the joint
+#: the crawler is captured at (-1: none)
+MODE_LOSS = 0
+MODE_CAPTURE = 1
+MODE_TAUT = 2
+
+
+@njit(cache=True)
+def mode_columns(sys):
+    """Columns of a run's per-sample mode record (``write_mode``): the loss ledger, the capture
+    joint, then (slack tether) the taut flag of every string."""
+    return MODE_TAUT + (sys.taut.shape[0] if sys.tether == TETHER_SLACK else 0)
+
+
+@njit(cache=True)
+def write_mode(mon, sys, out):
+    """The mode of the run now into one row ``out`` of its per-sample record."""
+    out[MODE_LOSS] = mon[MON_LOSS]
+    out[MODE_CAPTURE] = sys.capture[0]
+    for j in range(out.shape[0] - MODE_TAUT):
+        out[MODE_TAUT + j] = sys.taut[j]
 
 
 @njit(cache=True)

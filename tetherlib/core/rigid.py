@@ -16,6 +16,7 @@ from numba import njit
 
 from .geometry import crawler_gamma, crawler_gradients
 from .gravity import applied
+from .system import TETHER_SLACK
 
 
 @njit(cache=True)
@@ -48,6 +49,33 @@ def assemble(pos, minv, k, diag, off, bvec):
         bvec[k] = -minv[k] * (ux * gkx + uy * gky)
     return (minv[N] * (gcx * gcx + gcy * gcy) + minv[k] * (gkx * gkx + gky * gky)
             + minv[k - 1] * (gmx * gmx + gmy * gmy))
+
+
+@njit(cache=True)
+def masked(sys):
+    """True when the chain has slack strings (the slack tether, ``tetherlib.core.slack``)."""
+    if sys.tether != TETHER_SLACK:
+        return False
+    for j in range(sys.taut.shape[0]):
+        if sys.taut[j] == 0.0:
+            return True
+    return False
+
+
+@njit(cache=True)
+def mask_rows(taut, diag, off, bvec, rhs):
+    """Replace the rows of slack strings (``taut`` 0) by the identity: zero multiplier, no
+    coupling to their neighbours; the chain falls apart into its taut pieces."""
+    ns = diag.shape[0]
+    for j in range(ns):
+        if taut[j] == 0.0:
+            diag[j] = 1.0
+            if j < ns - 1:
+                off[j] = 0.0
+            if j > 0:
+                off[j - 1] = 0.0
+            bvec[j] = 0.0
+            rhs[j] = 0.0
 
 
 @njit(cache=True)
@@ -152,6 +180,8 @@ def accel(t, pos, vel, k, sys, acc):
         ja = (gcx * acc[N, 0] + gcy * acc[N, 1] + gkx * acc[k, 0] + gky * acc[k, 1]
               + gmx * acc[k - 1, 0] + gmy * acc[k - 1, 1])
         rc = crawler_gamma(vel, k, N) - ja
+    if masked(sys):
+        mask_rows(sys.taut, diag, off, bvec, rhs)
     lam_c = solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2)
     lam[ns] = lam_c
     apply_constraint_forces(pos, minv, k, rhs, lam_c, acc)
@@ -195,6 +225,8 @@ def project_velocities(pos, vel, k, sys):
     rc = -jacobian_times(pos, k, vel, rhs)
     for j in range(ns):
         rhs[j] = -rhs[j]
+    if masked(sys):
+        mask_rows(sys.taut, diag, off, bvec, rhs)
     lam_c = solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2)
     apply_constraint_forces(pos, minv, k, rhs, lam_c, vel)
 
@@ -210,8 +242,9 @@ def project_positions(pos, k, sys, tol, max_iter):
     minv, lam, ws, Lc = sys.minv, sys.lam, sys.ws, sys.Lc
     diag, off, bvec, cp, x2 = ws[0], ws[1], ws[2], ws[3], ws[4]
     dq = np.zeros_like(pos)
+    mask = masked(sys)
     for _ in range(max_iter):
-        if residual(pos, k, Lc) <= tol:
+        if (chain_residual(pos, k, sys) if mask else residual(pos, k, Lc)) <= tol:
             break
         corner = assemble(pos, minv, k, diag, off, bvec)
         rhs = lam[:ns]
@@ -226,10 +259,39 @@ def project_positions(pos, k, sys, tol, max_iter):
             wx = pos[N, 0] - pos[k - 1, 0]
             wy = pos[N, 1] - pos[k - 1, 1]
             rc = -(dx * wy - dy * wx)
+        if mask:
+            mask_rows(sys.taut, diag, off, bvec, rhs)
         lam_c = solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2)
         dq[:, :] = 0.0
         apply_constraint_forces(pos, minv, k, rhs, lam_c, dq)
         for i in range(pos.shape[0]):
             pos[i, 0] += dq[i, 0]
             pos[i, 1] += dq[i, 1]
-    return residual(pos, k, Lc)
+    return chain_residual(pos, k, sys) if mask else residual(pos, k, Lc)
+
+
+@njit(cache=True)
+def chain_residual(pos, k, sys):
+    """Largest violation, m, of the constraints in force: the taut strings' lengths (every
+    string but the slack tether's slack ones, which may be shorter, never longer), the crawler's
+    distance from its string's line."""
+    N = pos.shape[0] - 1
+    slack = sys.tether == TETHER_SLACK
+    worst = 0.0
+    for j in range(1, N):
+        dx = pos[j, 0] - pos[j - 1, 0]
+        dy = pos[j, 1] - pos[j - 1, 1]
+        e = math.sqrt(dx * dx + dy * dy) - sys.Lc
+        if not slack or sys.taut[j - 1] != 0.0:
+            e = abs(e)
+        if e > worst:
+            worst = e
+    if k > 0:
+        dx = pos[k, 0] - pos[k - 1, 0]
+        dy = pos[k, 1] - pos[k - 1, 1]
+        wx = pos[N, 0] - pos[k - 1, 0]
+        wy = pos[N, 1] - pos[k - 1, 1]
+        e = abs(dx * wy - dy * wx) / math.sqrt(dx * dx + dy * dy)
+        if e > worst:
+            worst = e
+    return worst

@@ -66,6 +66,16 @@ def apply_row(minv, k, N, g, lam, out):
 
 
 @njit(cache=True)
+def mask(sys, diag, off, bvec, col, rhs):
+    """The slack tether's slack strings out of the solve (``rigid.mask_rows``), the second
+    border column ``col`` included."""
+    rigid.mask_rows(sys.taut, diag, off, bvec, rhs)
+    for j in range(col.shape[0]):
+        if sys.taut[j] == 0.0:
+            col[j] = 0.0
+
+
+@njit(cache=True)
 def solve_bordered2(diag, off, b1, b2, c11, c12, c22, k, rhs, r1, r2, cp, x2, x3):
     """Solve [[T, b1, b2], [b1^T, c11, c12], [b2^T, c12, c22]] [lam; l1; l2] = [rhs; r1; r2] in O(N).
 
@@ -154,6 +164,8 @@ def accel(t, pos, vel, k, sys, acc):
         g = drive.speed_gradients(pos, k, N, u_p)
         border_column(pos, minv, k, g, col)
         r2 = drive.speed_gamma(pos, vel, k, N, u_p, du, ddu) - row_times(k, N, g, acc)
+        if rigid.masked(sys):
+            mask(sys, diag, off, bvec, col, rhs)
         lam_c, lam_d = solve_bordered2(diag, off, bvec, col, c11, corner(minv, k, N, gp, g),
                                        corner(minv, k, N, g, g), k, rhs, rc, r2, cp, x2, x3)
         rigid.apply_constraint_forces(pos, minv, k, rhs, lam_c, acc)
@@ -162,12 +174,17 @@ def accel(t, pos, vel, k, sys, acc):
         lam[N] = lam_d * np.sqrt(g[0] * g[0] + g[1] * g[1])  # G_c = d: along e, times |d|
         lam[N + 1] = 0.0
         return
+    masked = rigid.masked(sys)
+    if masked:
+        rigid.mask_rows(sys.taut, diag, off, bvec, rhs)
     lam_c = rigid.solve_bordered(diag, off, bvec, c11, k, rhs, rc, cp, x2)
     f_c = 0.0
     rc1 = 0.0
     if sys.drive_par[drive.PAR_MU] > 0.0:
         _, _, _, ell = drive.chord(pos, k, N)
         rc1 = pair_rhs(pos, minv, k, col)
+        if masked:
+            mask(sys, diag, off, bvec, col, rhs)
         bx2 = 0.0
         x2r1 = 0.0
         for j in range(max(0, k - 2), min(ns, k + 1)):
@@ -193,7 +210,7 @@ def accel(t, pos, vel, k, sys, acc):
 @njit(cache=True)
 def residual(t, pos, k, sys):
     """Largest violation of the chain's, the crawler's and the speed drive's constraints, m."""
-    r = rigid.residual(pos, k, sys.Lc)
+    r = rigid.chain_residual(pos, k, sys)
     if sys.drive == DRIVE_SPEED and k > 0:
         r = max(r, drive.speed_residual(t, pos, k, sys))
     return r
@@ -220,6 +237,8 @@ def project_velocities(pos, vel, k, sys, t):
     gp = crawler_gradients(pos, k, N)
     border_column(pos, minv, k, g, col)
     r2 = drive.speed_velocity_target(pos, k, N, du) - row_times(k, N, g, vel)
+    if rigid.masked(sys):
+        mask(sys, diag, off, bvec, col, rhs)
     lam_c, lam_d = solve_bordered2(diag, off, bvec, col, c11, corner(minv, k, N, gp, g),
                                    corner(minv, k, N, g, g), k, rhs, rc, r2, cp, x2, x3)
     rigid.apply_constraint_forces(pos, minv, k, rhs, lam_c, vel)
@@ -254,6 +273,8 @@ def project_positions(pos, k, sys, t, tol, max_iter):
         gp = crawler_gradients(pos, k, N)
         border_column(pos, minv, k, g, col)
         r2 = -drive.speed_value(pos, k, N, u_p)
+        if rigid.masked(sys):
+            mask(sys, diag, off, bvec, col, rhs)
         lam_c, lam_d = solve_bordered2(diag, off, bvec, col, c11, corner(minv, k, N, gp, g),
                                        corner(minv, k, N, g, g), k, rhs, rc, r2, cp, x2, x3)
         dq[:, :] = 0.0

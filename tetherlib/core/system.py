@@ -33,6 +33,7 @@ CROSS_PAPER = 2  #: the paper's Eqs. 14-15 as printed, then a projection
 # tether models
 TETHER_RIGID = 0  #: massless rigid strings (bilateral constraints)
 TETHER_ELASTIC = 1  #: tension-only spring-damper strings
+TETHER_SLACK = 2  #: inextensible strings that can go slack (unilateral constraints; ``core.slack``)
 
 # accumulator slots (row offset from 2M, column): energies in J
 ACC_ROWS = 2  #: accumulator rows a model with any of them appends
@@ -79,6 +80,16 @@ class System(NamedTuple):
         carries the accumulator rows.
     drive_par : ndarray (``tetherlib.core.drive.N_PAR``,)
         The drive's profile, thrust and friction (slots ``tetherlib.core.drive.PAR_*``).
+    taut : ndarray (N-1,)
+        The slack tether's mode of every string, 1.0 taut, 0.0 slack (changed by its events;
+        all ones for the other models, which do not read it).
+    restitution : float
+        The slack tether's coefficient of restitution e of a string snapping taut (0 ... 1).
+    last_snap : ndarray (N-1,)
+        The slack tether's time of every string's last snap, s (-inf before the first).
+    capture : ndarray (1,) int64
+        The joint (particle index J) the crawler is captured at, -1 while it is not
+        (``tetherlib.core.capture``); while captured ``minv[J]`` is that of J and crawler together.
     """
 
     m: np.ndarray
@@ -97,6 +108,10 @@ class System(NamedTuple):
     lam: np.ndarray
     drive: int
     drive_par: np.ndarray
+    taut: np.ndarray
+    restitution: float
+    last_snap: np.ndarray
+    capture: np.ndarray
 
     @property
     def n_particles(self) -> int:

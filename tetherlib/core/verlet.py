@@ -38,13 +38,14 @@ import math
 import numpy as np
 from numba import njit
 
+from . import capture as cc
 from .dynamics import string_coordinate
 from .elastic import residual, string_forces
 from .geometry import crawler_gradients
 from .gravity import gravity_difference
 from .integrator import (EVENT_BACKWARD, EVENT_FORWARD, FAIL_MAX_STEPS, FAIL_NOT_FINITE,
                          FAIL_ZENO, REACHED_T_STOP, Segment)
-from .monitor import MON_MARKS, MON_SLACK_J, MON_SLACK_T, mark_target, n_marks, watching_slack
+from .monitor import MON_MARKS, MON_SLACK_J, MON_SLACK_T, mark_target, n_marks, watching_slack, write_mode
 from .system import ACC_DISSIPATED
 
 #: the step as a fraction of 1 / omega_max: h omega_max = 0.5 keeps the fast modes' phase error
@@ -109,7 +110,12 @@ def forces(t, Q, V, k, sys, A, tmp, D, taut):
     if k == 0:
         A[M - 1, 0] = 0.0
         A[M - 1, 1] = 0.0
-    return string_forces(Q, V, sys, A, D, taut)
+    power = string_forces(Q, V, sys, A, D, taut)
+    J = sys.capture[0]
+    if J >= 0:  # the captured crawler moves with particle J
+        A[M - 1, 0] = A[J, 0]
+        A[M - 1, 1] = A[J, 1]
+    return power
 
 
 @njit(cache=True)
@@ -219,7 +225,7 @@ def _sigma_at(x, h, Q0, V0, Q1, V1, k, sys):
     p1y = _hermite(x, h, Q0[k, 1], V0[k, 1], Q1[k, 1], V1[k, 1])
     cx = _hermite(x, h, Q0[N, 0], V0[N, 0], Q1[N, 0], V1[N, 0])
     cy = _hermite(x, h, Q0[N, 1], V0[N, 1], Q1[N, 1], V1[N, 1])
-    return string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys)
+    return string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys, k)
 
 
 @njit(cache=True)
@@ -328,7 +334,7 @@ def _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0):
     Hermite interpolant, into the monitor ``mon``."""
     Lc = sys.Lc
     M = Q.shape[0]
-    sig1 = string_coordinate(Q[k - 1, 0], Q[k - 1, 1], Q[k, 0], Q[k, 1], Q[M - 1, 0], Q[M - 1, 1], sys)
+    sig1 = string_coordinate(Q[k - 1, 0], Q[k - 1, 1], Q[k, 0], Q[k, 1], Q[M - 1, 0], Q[M - 1, 1], sys, k)
     for i in range(n_marks(mon)):
         tgt = mark_target(mon, i, k, Lc)
         if not math.isnan(tgt) and (sig0 - tgt) * (sig1 - tgt) <= 0.0 and sig1 != sig0:
@@ -336,7 +342,7 @@ def _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0):
 
 
 @njit(cache=True)
-def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, out_Y, i_out, mon):
+def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, out_Y, i_out, mon, out_mode):
     """Integrate the elastic tether from (t0, Y0) (Hill frame) with the crawler on string k
     until t_stop or a joint, with steps of h_nom (s), h_slack (s) from the first slack string on;
     same contract as ``tetherlib.core.integrator.integrate_segment`` (returns a ``Segment``,
@@ -367,6 +373,13 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     Y = Y0.copy()
     _to_inertial(Y0, M, n * t0, n, Q0, V0)
     diss0 = Y0[2 * M + drow, dcol] if rows > 2 * M else 0.0
+    captured = sys.capture[0] >= 0
+    Yh = np.zeros_like(Y0)
+    Fh = np.zeros_like(Y0)
+    if captured:
+        g_free, way = cc.free_measure(t0, Y0, sys, Fh)
+        if g_free > 0.0:  # let go at once
+            return Segment(way, t0, Y0.copy(), h_nom, i_out, 0, 2, 0, 0.0)
     forces(t0, Q0, V0, k, sys, A0, tmp, D0, taut0)
     if watching_slack(mon) and _first_slack(taut0) > 0:
         mon[MON_SLACK_T] = t0
@@ -377,7 +390,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     sig0 = 0.0
     if k > 0:
         sig0 = string_coordinate(Q0[k - 1, 0], Q0[k - 1, 1], Q0[k, 0], Q0[k, 1],
-                                 Q0[M - 1, 0], Q0[M - 1, 1], sys)
+                                 Q0[M - 1, 0], Q0[M - 1, 1], sys, k)
     while True:
         if t >= t_stop:
             return Segment(REACHED_T_STOP, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
@@ -401,7 +414,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
         status = REACHED_T_STOP
         if k > 0:
             sig1 = string_coordinate(Q[k - 1, 0], Q[k - 1, 1], Q[k, 0], Q[k, 1],
-                                     Q[M - 1, 0], Q[M - 1, 1], sys)
+                                     Q[M - 1, 0], Q[M - 1, 1], sys, k)
             if 0.0 < sig0 < Lc:
                 if sig1 >= Lc or sig1 <= 0.0:
                     target = Lc if sig1 >= Lc else 0.0
@@ -433,6 +446,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
                     Qt[i, c] = _hermite(x, h, Q0[i, c], V0[i, c], Q[i, c], V[i, c])
                     Vt[i, c] = _hermite(x, h, V0[i, c], a0, V[i, c], a1)
             _to_hill(Qt, Vt, M, n * t_out[i_out], n, out_Y[i_out])
+            write_mode(mon, sys, out_mode[i_out])
             if rows > 2 * M:
                 out_Y[i_out, 2 * M:] = Y[2 * M:]
                 out_Y[i_out, 2 * M + drow, dcol] = diss0 + x * (diss1 - diss0)
@@ -446,6 +460,14 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
         diss0 = diss1
         t = t_new
         n_steps += 1
+        if captured:  # let go at the first step end where it would slide away (step resolution)
+            _to_hill(Q0, V0, M, n * t, n, Yh)
+            if rows > 2 * M:
+                Yh[2 * M + drow, dcol] = diss0
+            g_free, way = cc.free_measure(t, Yh, sys, Fh)
+            n_rhs += 2
+            if g_free > 0.0:
+                status = way
         if status != REACHED_T_STOP or t >= t_stop or n_steps >= max_steps:
             _to_hill(Q0, V0, M, n * t, n, Y)
             if rows > 2 * M:
@@ -454,4 +476,4 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
             return Segment(status, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
         if k > 0:
             sig0 = string_coordinate(Q0[k - 1, 0], Q0[k - 1, 1], Q0[k, 0], Q0[k, 1],
-                                     Q0[M - 1, 0], Q0[M - 1, 1], sys)
+                                     Q0[M - 1, 0], Q0[M - 1, 1], sys, k)

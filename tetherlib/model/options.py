@@ -10,7 +10,7 @@ from typing import Literal, get_args
 Lumping = Literal["paper", "conserve"]
 Gravity = Literal["exact", "linear"]
 Crossing = Literal["elastic", "plastic", "paper"]
-Tether = Literal["rigid", "elastic"]
+Tether = Literal["rigid", "elastic", "slack"]
 Drive = Literal["none", "speed", "force"]
 
 #: option field -> {choice: meaning}; the first choice is the default
@@ -31,6 +31,8 @@ OPTIONS: dict[str, dict[str, str]] = {
     "tether": {
         "rigid": "massless rigid strings of constant length (the paper's assumption 4; they may push)",
         "elastic": "tension-only spring-damper strings: EA * strain + damping while stretched, 0 while slack",
+        "slack": "inextensible strings that go slack (length <= Lc, tension >= 0) and snap taut with "
+                 "restitution e",
     },
     "drive": {
         "none": "the paper's free crawler (no driving force)",
@@ -60,6 +62,17 @@ def default(field: str) -> str:
 AXIAL_STIFFNESS = 5.0e4
 #: damping ratio of each string's axial mode (the loss factor of such fibres is a few percent)
 DAMPING_RATIO = 0.02
+
+# -- the slack tether's default (``docs/model.md``, slack tether) ------------------------------
+#: coefficient of restitution of a string snapping taut: that of the elastic tether's string as an
+#: impact, a spring-dashpot of damping ratio DAMPING_RATIO rebounding after half its period,
+#: e = exp(-pi zeta / sqrt(1 - zeta^2)) = 0.939 for zeta = 0.02, rounded
+RESTITUTION = 0.94
+
+# -- the crawler's capture at a joint (``docs/model.md``, capture) -----------------------------
+#: s: a free crawler that crosses a joint back within this time of crossing it the other way is
+#: rattling in a fold there and is captured (its own motion along a 10 m string takes seconds)
+RATTLE_TIME = 0.1
 
 # -- the driven crawler (``docs/model.md``, driven crawler) -----------------------------------
 #: m/s, creep speed of the regularised Coulomb friction -mu |N| tanh(sdot / v): below it the

@@ -14,7 +14,7 @@ import numpy as np
 
 from .drive import DRIVE_FIELD_NAMES
 from .drive import check_fields as check_drive_fields
-from .options import AXIAL_STIFFNESS, DAMPING_RATIO, OPTIONS, choices, default
+from .options import AXIAL_STIFFNESS, DAMPING_RATIO, OPTIONS, RESTITUTION, choices, default
 
 MU_EARTH = 3.986004418e14  #: Earth's gravitational parameter, m^3/s^2
 R_EARTH = 6378137.0  #: Earth's equatorial radius, m
@@ -102,16 +102,22 @@ class TetherParams:
     crossing : {"elastic", "plastic", "paper"}
         Joint-crossing map (``docs/model.md``). ``elastic`` conserves energy and momentum.
         ``paper`` (the printed Eqs. 14-15) exists for the rigid tether only.
-    tether : {"rigid", "elastic"}
+    tether : {"rigid", "elastic", "slack"}
         ``rigid``: strings of constant length (bilateral: they may push). ``elastic``: each string
         is a tension-only spring-damper, pulling with EA * strain + damping while stretched and
-        transmitting nothing while slack.
+        transmitting nothing while slack. ``slack``: inextensible strings that can go slack
+        (length <= Lc, tension >= 0, no tension while slack) and snap taut with Newton's impact
+        law; while every string is taut it is the rigid tether.
     axial_stiffness : float or None
         EA of the elastic tether, N (1 ... 1e12; None: ``options.AXIAL_STIFFNESS`` = 5e4 N).
         Must be None for the rigid tether.
     damping_ratio : float or None
         Damping ratio zeta of each string's axial mode (0 ... 10; None:
         ``options.DAMPING_RATIO`` = 0.02). Must be None for the rigid tether.
+    restitution : float or None
+        Slack tether: coefficient of restitution e of a string snapping taut (0 ... 1: 0 it stays
+        taut, 1 it bounces back with its speed; None: ``options.RESTITUTION`` = 0.94, the elastic
+        tether's zeta = 0.02 as an impact). Must be None for the other tethers.
     drive : {"none", "speed", "force"} or None
         The crawler's drive (``docs/model.md``, driven crawler); None (default): inferred, ``speed``
         if ``drive_speed`` is given, ``force`` if ``drive_force`` is, else ``none`` (the paper's
@@ -150,6 +156,7 @@ class TetherParams:
     tether: str = default("tether")
     axial_stiffness: float | None = None
     damping_ratio: float | None = None
+    restitution: float | None = None
     drive: str | None = None
     drive_speed: float | None = None
     drive_ramp: float = 0.0
@@ -194,16 +201,20 @@ class TetherParams:
 
     def _check_tether(self) -> None:
         elastic_fields = {"axial_stiffness": (1.0, 1.0e12, "N"), "damping_ratio": (0.0, 10.0, "")}
-        if self.tether == "rigid":
-            for name in elastic_fields:
+        own = {"elastic": elastic_fields, "slack": {"restitution": (0.0, 1.0, "")}}
+        for model, names in own.items():
+            if self.tether == model:
+                continue
+            for name in names:
                 if getattr(self, name) is not None:
-                    raise ValueError(f"{name}={getattr(self, name)!r} is an option of the elastic tether; "
-                                     "with tether='rigid' leave it unset (None), or set tether='elastic'")
+                    raise ValueError(f"{name}={getattr(self, name)!r} is an option of the {model} tether; "
+                                     f"with tether={self.tether!r} leave it unset (None), or set tether={model!r}")
+        if self.tether == "rigid":
             return
         if self.crossing == "paper":
             raise ValueError("crossing='paper' (the printed Eqs. 14-15) is written for rigid strings; "
-                             "with tether='elastic' choose crossing='elastic' or 'plastic'")
-        for name, (lo, hi, unit) in elastic_fields.items():
+                             f"with tether={self.tether!r} choose crossing='elastic' or 'plastic'")
+        for name, (lo, hi, unit) in own[self.tether].items():
             value = getattr(self, name)
             if value is None:
                 continue
@@ -220,6 +231,13 @@ class TetherParams:
         if self.tether == "rigid":
             return None
         return AXIAL_STIFFNESS if self.axial_stiffness is None else self.axial_stiffness
+
+    @property
+    def e(self) -> float | None:
+        """Coefficient of restitution of the slack tether (None for the other tethers)."""
+        if self.tether != "slack":
+            return None
+        return RESTITUTION if self.restitution is None else self.restitution
 
     @property
     def zeta(self) -> float | None:

@@ -31,6 +31,15 @@ EVENT_DTYPE = np.dtype([
     ("value", "f8"),  # mark: its arc length from the mother, m
 ])
 
+#: one row per capture of the crawler at a joint (``SimulationResult.captures``)
+CAPTURE_DTYPE = np.dtype([
+    ("t", "f8"),  # s, when it was captured
+    ("joint", "i8"),  # particle index J
+    ("duration", "f8"),  # s, until it was let go (or the run ended)
+    ("energy_lost", "f8"),  # J, the kinetic energy of the capture's plastic impact
+    ("reason", "U64"),  # why it could not pass the joint
+])
+
 END_BODIES = ("mother", "subsatellite")
 #: how a run ends when the crawler arrives: at an end body, or (speed drive) at its stop position
 ARRIVALS = END_BODIES + ("stop",)
@@ -70,7 +79,16 @@ class SimulationResult:
     dissipated, drive_work, friction_loss : ndarray (n,)
         Since t = 0, J: energy dissipated inside the tether, work done by the crawler's drive
         on the system, energy lost to friction between crawler and tether (zeros for a model
-        without them). The energy balance is E - E0 = drive_work - friction_loss - dissipated.
+        without them). The energy balance is
+        E - E0 = drive_work - friction_loss - dissipated - impact_loss.
+    impact_loss : ndarray (n,)
+        Since t = 0, J: kinetic energy lost in impacts, at instants: the slack tether's strings
+        snapping taut (restitution e < 1) and the crawler's captures at joints (zeros without).
+    taut : ndarray (n, N-1) bool, or (n, 0)
+        The slack tether's mode of every string at every sample (True: taut; (n, 0) for the
+        other tethers: see :attr:`slack_flags`).
+    captured : ndarray (n,) int
+        The joint the crawler is captured at (-1: not captured); ``k`` is then J and ``sigma`` Lc.
     drive_force : ndarray (n,)
         Force of the crawler's drive on the crawler along its string, N (> 0 toward the
         subsatellite; the reaction acts on the tether): the speed drive's multiplier or the
@@ -87,6 +105,8 @@ class SimulationResult:
         Largest constraint residual met during integration, before any projection, m.
     stats : dict
         Steps, right-hand-side evaluations, projections and wall time (s).
+    captures : structured ndarray
+        One row per capture of the crawler at a joint (fields of ``CAPTURE_DTYPE``).
     events : structured ndarray
         Events located on the integrator's dense output (fields of ``EVENT_DTYPE``): the first
         slack string (``first_slack``) and the arc marks timed (``mark``; ``simulate(marks=...)``).
@@ -109,6 +129,9 @@ class SimulationResult:
     drive_work: np.ndarray
     friction_loss: np.ndarray
     drive_force: np.ndarray
+    impact_loss: np.ndarray
+    taut: np.ndarray
+    captured: np.ndarray
     is_event: np.ndarray
     crossings: np.ndarray
     end: str
@@ -116,6 +139,7 @@ class SimulationResult:
     max_residual: float
     stats: dict = field(default_factory=dict)
     events: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=EVENT_DTYPE))
+    captures: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=CAPTURE_DTYPE))
 
     # -- derived -----------------------------------------------------------------------
     @property
@@ -181,13 +205,14 @@ class SimulationResult:
 
     @property
     def energy_balance(self) -> np.ndarray:
-        """E + dissipated + friction_loss - drive_work (n,), J: constant for an exact integration.
+        """E + dissipated + friction_loss + impact_loss - drive_work (n,), J: constant for an
+        exact integration.
 
         E is the energy (the Jacobi integral with gravity='linear'). The work terms are those of
         internal forces along the tether, the same in the inertial and the rotating frame.
         """
         q = self.jacobi if self.params.gravity == "linear" else self.energy
-        return q + self.dissipated + self.friction_loss - self.drive_work
+        return q + self.dissipated + self.friction_loss + self.impact_loss - self.drive_work
 
     @property
     def energy_drift(self) -> float:
@@ -303,8 +328,11 @@ class SimulationResult:
 
     @property
     def slack_flags(self) -> np.ndarray:
-        """(n, N-1) bool: the string is slack. Elastic tether: not stretched (l <= Lc, no tension);
-        rigid tether: its tension is negative (it pushes, where a real tether would go slack)."""
+        """(n, N-1) bool: the string is slack. Slack tether: its mode; elastic tether: not
+        stretched (l <= Lc, no tension); rigid tether: its tension is negative (it pushes, where a
+        real tether would go slack)."""
+        if self.params.tether == "slack":
+            return ~self.taut
         if self.params.tether == "elastic":
             return self.string_lengths <= self.params.string_length
         return self.tension < 0.0
@@ -353,8 +381,8 @@ class SimulationResult:
 
     # -- persistence ---------------------------------------------------------------------
     _ARRAYS = ("t", "Y", "k", "sigma", "s", "tension", "energy", "angular_momentum", "jacobi",
-               "residual", "strain_energy", "dissipated", "drive_work", "friction_loss", "drive_force", "is_event",
-               "crossings", "events")
+               "residual", "strain_energy", "dissipated", "drive_work", "friction_loss", "drive_force", "impact_loss",
+               "taut", "captured", "is_event", "crossings", "events", "captures")
 
     def save(self, path) -> Path:
         """Write every array and the metadata to a ``.npz`` file (lossless); returns the path.

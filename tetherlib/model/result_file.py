@@ -18,7 +18,7 @@ import numpy as np
 
 from .params import TetherParams
 from .outputs import check_output_file
-from .result import CROSSING_DTYPE, EVENT_DTYPE, SimulationResult
+from .result import CAPTURE_DTYPE, CROSSING_DTYPE, EVENT_DTYPE, SimulationResult
 
 #: the arrays every file has held since the first version; any other name of
 #: ``SimulationResult._ARRAYS`` (``dissipated``, ``drive_work``, ``friction_loss``, ...) was added
@@ -95,8 +95,8 @@ def _check_meta(meta, where: str) -> TetherParams:
 #: array (added later) must be numeric and indexed by output sample first
 _SHAPES = {"Y": lambda n, N: (n, 2 * (N + 1), 2), "tension": lambda n, N: (n, N - 1)}
 _SAMPLE_1D = ("t", "k", "sigma", "s", "energy", "angular_momentum", "jacobi", "residual",
-              "is_event", "dissipated", "drive_work", "friction_loss")
-_KINDS = {"k": "iu", "is_event": "b"}
+              "is_event", "dissipated", "drive_work", "friction_loss", "impact_loss", "captured")
+_KINDS = {"k": "iu", "is_event": "b", "taut": "b", "captured": "i"}
 
 
 def _check_array(a: str, shape: tuple, dtype: np.dtype, n: int, N: int, where: str) -> None:
@@ -105,6 +105,9 @@ def _check_array(a: str, shape: tuple, dtype: np.dtype, n: int, N: int, where: s
         want = f"a 1-D table with fields among {', '.join(CROSSING_DTYPE.names)}"
     elif dtype.names is not None:  # another event table: one row per event
         ok, want = len(shape) == 1, "a 1-D table"
+    elif a == "taut":  # the slack tether's string modes, or no columns for the other tethers
+        ok = len(shape) == 2 and shape[0] == n and shape[1] in (0, N - 1) and dtype.kind == "b"
+        want = f"bool of shape ({n}, {N - 1}) or ({n}, 0)"
     elif a in _SHAPES or a in _SAMPLE_1D:
         want_shape = _SHAPES[a](n, N) if a in _SHAPES else (n,)
         kinds = _KINDS.get(a, "f")
@@ -162,6 +165,12 @@ def read(cls: type[SimulationResult], path, max_bytes: float = MAX_LOAD_BYTES) -
                 _check_array(a, shape, dtype, n, N, where)
         arrays = {a: _read_member(zf, a, where) if a in members else np.zeros(n) for a in cls._ARRAYS}
     arrays["crossings"] = _as_crossings(arrays["crossings"])
+    if "taut" not in members:  # an older version: no slack tether, no string modes stored
+        arrays["taut"] = np.ones((n, 0), dtype=bool)
+    if "captured" not in members:  # an older version: no captures
+        arrays["captured"] = np.full(n, -1, dtype=np.int64)
+    if "captures" not in members:
+        arrays["captures"] = np.zeros(0, dtype=CAPTURE_DTYPE)
     if "events" not in members:  # written before events were located (an older version)
         arrays["events"] = np.zeros(0, dtype=EVENT_DTYPE)
     elif arrays["events"].dtype != EVENT_DTYPE:

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core import drive as cd
 from ..core import integrator as ci
+from ..core import capture as cap
 from ..core import monitor as cm
 from ..core.crossing import STUCK, cross_joint
 from ..core.dynamics import crawler_sigma, diagnose, drive_forces
@@ -23,8 +24,9 @@ from ..core.geometry import bend_angle, joint_geometry
 from ..core.system import ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRICTION, DRIVE_NONE, DRIVE_SPEED, GRAV_LINEAR, System
 from . import drive as md
 from . import invariants as inv
+from . import options as opt
 from .params import TetherParams
-from .result import CROSSING_DTYPE, EVENT_DTYPE, SimulationResult
+from .result import CAPTURE_DTYPE, CROSSING_DTYPE, EVENT_DTYPE, SimulationResult
 
 #: status of an integrator that stopped because the user interrupted the run
 INTERRUPTED = -100
@@ -57,11 +59,16 @@ class RunLog:
     t_final: float = 0.0
     failure: str | None = None
     stuck: dict | None = None  #: where and why the crawler is stuck (end "stuck")
+    captures: list = field(default_factory=list)  #: rows of ``CAPTURE_DTYPE``
+    mode: list = field(default_factory=list)
+    #: the run's mode now, a row as ``tetherlib.core.monitor.write_mode`` writes (None: [0.0])
+    mode_of: Callable[[], np.ndarray] | None = None
 
     def sample(self, t: float, Y: np.ndarray, k: int) -> None:
         self.t.append(t)
         self.Y.append(Y.copy())
         self.k.append(k)
+        self.mode.append(np.zeros(1) if self.mode_of is None else self.mode_of())
 
 
 def crossing_record(t, J, forward, pre, post, sys: System, bend, sdot_before, sdot_after) -> tuple:
@@ -110,6 +117,12 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
     N = sys.m.shape[0] - 1
     M = N + 1
     log = RunLog()
+    if mon is not None:
+        def mode_now() -> np.ndarray:
+            row = np.zeros(cm.mode_columns(sys))
+            cm.write_mode(mon, sys, row)
+            return row
+        log.mode_of = mode_now
     log.sample(0.0, Y, k)
     t = 0.0
     Y = Y.copy()
@@ -117,16 +130,27 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         log.end = joined
         return log
     stop = _DriveStop(sys)
+    capture = _Captures(sys, log, mon)
     while True:
-        out = integrate(t, Y, k, stop.next_break(t, t_end))
+        k_run = 0 if capture.active else k  # a captured crawler is on no string
+        out = integrate(t, Y, k_run, stop.next_break(t, t_end))
         t, Y = out.t, out.Y
         if out.status == INTERRUPTED:
             log.end, log.failure = "interrupted", f"interrupted by the user at t = {t:.6g} s"
             log.sample(t, Y, k)
             break
+        if out.status in (cap.FREE_FORWARD, cap.FREE_BACKWARD):
+            J = capture.let_go(t)
+            k = J + 1 if out.status == cap.FREE_FORWARD else J
+            log.sample(t, Y, k)
+            continue
         if out.status == ci.FAIL_ZENO:
             # it re-crosses the joint it just crossed at once: caught in a fold of the tether
             J = k - 1 if crawler_sigma(Y[:M], k, sys) < 0.5 * sys.Lc else k
+            if capture.allowed(J):
+                capture.take(t, Y, J, "it re-crosses the joint at once")
+                log.sample(t, Y, k)
+                continue
             log.end = "stuck"
             log.stuck = _stuck_record(Y, J, k, sys, "it re-crosses the joint at once: caught in a fold")
             log.sample(t, Y, k)
@@ -156,6 +180,10 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
             log.end = "subsatellite" if J == N - 1 else "mother"
             log.sample(t, Y, k)
             break
+        if capture.allowed(J) and capture.rattles(t, J, forward):
+            capture.take(t, Y, J, "it rattles back and forth across the joint")
+            log.sample(t, Y, k)
+            continue
         pre = Y.copy()
         old, new, _, _ = joint_geometry(Y[:M], J, forward)
         bend = bend_angle(Y[:M], old, new)
@@ -169,6 +197,11 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
             row, col = ACC_DRIVE_WORK
             Y[2 * M + row, col] += _balance_energy(Y, sys) - _balance_energy(pre, sys)
         if status == STUCK:
+            if capture.allowed(J):
+                Y[:] = pre
+                capture.take(t, Y, J, f"the {crossing_name} map leaves it no speed past the joint")
+                log.sample(t, Y, k)
+                continue
             log.end = "stuck"
             log.stuck = _stuck_record(pre, J, k, sys, (
                 f"the {crossing_name} map leaves it moving {'back' if forward else 'forward'} at "
@@ -178,8 +211,49 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         k = k_new
         log.crossings.append(crossing_record(t, J, forward, pre, Y, sys, bend, sdot_before, sdot_after))
         log.sample(t, Y, k)
+    capture.close(t)
     log.t_final = float(t)
     return log
+
+
+class _Captures:
+    """The driver's side of the crawler's captures (``tetherlib.core.capture``): when to capture,
+    the capture itself with its loss booked, letting go, and the log of each (``CAPTURE_DTYPE``)."""
+
+    def __init__(self, sys: System, log: RunLog, mon: np.ndarray | None):
+        self.sys, self.log, self.mon = sys, log, mon
+        self.active = False
+        self.start = self.loss = 0.0
+        self.joint = -1
+        self.why = ""
+
+    def allowed(self, J: int) -> bool:
+        """A free crawler (a driven one keeps its speed instead) at an interior joint, with a
+        loss ledger to book the capture in."""
+        return self.sys.drive == DRIVE_NONE and self.mon is not None and 0 < J < self.sys.m.shape[0] - 2
+
+    def rattles(self, t: float, J: int, forward: bool) -> bool:
+        """It crosses joint J back within ``options.RATTLE_TIME`` of crossing it the other way."""
+        if not self.log.crossings:
+            return False
+        t0, J0, direction = self.log.crossings[-1][:3]
+        return J0 == J and (direction > 0) != forward and t - t0 < opt.RATTLE_TIME
+
+    def take(self, t: float, Y: np.ndarray, J: int, why: str) -> None:
+        M = self.sys.m.shape[0]
+        self.loss = float(cap.merge(Y[:M], Y[M:2 * M], J, self.sys))
+        self.mon[cm.MON_LOSS] += self.loss
+        self.active, self.start, self.joint, self.why = True, t, J, why
+
+    def let_go(self, t: float) -> int:
+        J = int(cap.unmerge(self.sys))
+        self.close(t)
+        return J
+
+    def close(self, t: float) -> None:
+        if self.active:
+            self.log.captures.append((self.start, self.joint, t - self.start, self.loss, self.why))
+            self.active = False
 
 
 def _time_joint_marks(mon: np.ndarray, J: int, t: float, Lc: float) -> None:
@@ -246,20 +320,33 @@ class _DriveStop:
 
 def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, max_residual: float,
                    stats: dict, mon: np.ndarray | None = None) -> SimulationResult:
-    """The result of a run: the integrator's output ``samples`` (t, Y, k arrays) merged with the
-    event samples of ``log`` in time order, diagnosed (tensions, sigma, residual, invariants),
-    with the events of the run's monitor ``mon``."""
-    t_grid, Y_grid, k_grid = samples
+    """The result of a run: the integrator's output ``samples`` (t, Y, k arrays, and optionally
+    the mode rows of ``tetherlib.core.monitor.write_mode``) merged with the event samples of
+    ``log`` in time order, diagnosed (tensions, sigma, residual, invariants), with the events of
+    the run's monitor ``mon``."""
+    t_grid, Y_grid, k_grid = samples[:3]
     n_grid = len(t_grid)
     M = sys.m.shape[0]
     rows = 2 * M + sys.n_acc
+    ncol = cm.mode_columns(sys)
+    mode_grid = samples[3] if len(samples) > 3 else np.zeros((n_grid, ncol))
     ts = np.concatenate([np.asarray(t_grid, dtype=float), np.asarray(log.t)])
     Ys = np.concatenate([np.asarray(Y_grid, dtype=float).reshape(n_grid, rows, 2), np.asarray(log.Y)])
     ks = np.concatenate([np.asarray(k_grid, dtype=np.int64), np.asarray(log.k, dtype=np.int64)])
+    modes = np.zeros((ts.size, ncol))
+    modes[:, cm.MODE_CAPTURE] = -1.0  # (no mode rows: no capture, every string taut)
+    modes[:, cm.MODE_TAUT:] = 1.0
+    modes[:n_grid] = np.asarray(mode_grid, dtype=float).reshape(n_grid, -1)[:, :ncol]
+    for i, row in enumerate(log.mode):
+        modes[n_grid + i, :row.size] = row
     is_ev = np.concatenate([np.zeros(n_grid, bool), np.ones(len(log.t), bool)])
     is_ev[n_grid] = False  # t = 0 is the initial state, not an event
     order = np.argsort(ts, kind="stable")
-    ts, Ys, ks, is_ev = ts[order], Ys[order], ks[order], is_ev[order]
+    ts, Ys, ks, is_ev, modes = ts[order], Ys[order], ks[order], is_ev[order], modes[order]
+    modes = np.ascontiguousarray(modes)
+    taut = modes[:, cm.MODE_TAUT:]
+    held = modes[:, cm.MODE_CAPTURE].astype(np.int64)  # the joint a captured crawler is at, or -1
+    ks = np.where(held >= 0, 0, ks)  # on no string while captured (diagnosed so), then on joint J
     work = {name: np.zeros(ts.size) for name in ("dissipated", "drive_work", "friction_loss")}
     if sys.n_acc:
         for name, (row, col) in (("dissipated", ACC_DISSIPATED), ("drive_work", ACC_DRIVE_WORK),
@@ -270,10 +357,12 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
     tension = np.zeros((ts.size, N - 1))
     sigma = np.zeros(ts.size)
     res = np.zeros(ts.size)
-    diagnose(ts, Ys, ks, sys, tension, sigma, res)
+    diagnose(ts, Ys, ks, sys, tension, sigma, res, modes)
     force = np.zeros(ts.size)
     if sys.drive != DRIVE_NONE:
-        drive_forces(ts, Ys, ks, sys, force, np.zeros(ts.size))
+        drive_forces(ts, Ys, ks, sys, force, np.zeros(ts.size), modes)
+    ks = np.where(held >= 0, held, ks)  # a captured crawler is at joint J: the end of string J
+    sigma = np.where(held >= 0, sys.Lc, sigma)
     s_arc = np.where(ks > 0, (ks - 1) * sys.Lc + sigma, np.nan)
     m, n, mu, R0 = sys.m, sys.n, sys.mu, sys.R0
     strain = np.zeros(ts.size)
@@ -284,6 +373,8 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
         energy=inv.energy(Ys, m, n, mu, R0) + strain,
         angular_momentum=inv.angular_momentum(Ys, m, n, R0),
         jacobi=inv.jacobi_linear(Ys, m, n) + strain, strain_energy=strain, residual=res, **work, drive_force=force,
+        impact_loss=modes[:, cm.MODE_LOSS].copy(), taut=taut.astype(bool), captured=held,
         is_event=is_ev, crossings=np.array(log.crossings, dtype=CROSSING_DTYPE), events=monitor_events(mon),
+        captures=np.array(log.captures, dtype=CAPTURE_DTYPE),
         end=log.end, t_final=log.t_final, max_residual=float(max_residual),
         stats=stats if log.stuck is None else dict(stats, stuck=log.stuck))

@@ -10,12 +10,13 @@ import numpy as np
 
 from ..core import integrator as ci
 from ..core import verlet
-from ..core.monitor import new_monitor
+from ..core.monitor import MON_N_PIVOT, MON_N_RELEASE, MON_N_SNAP, mode_columns, new_monitor
 from ..core.dynamics import crawler_sigma, residual
 from . import drive
 from . import options as opt
 from .initial import check_s0, starting_string, straight_state
 from .params import MAST, TetherParams, _check_positive
+from .roundoff import perturbation
 from .result import SimulationError, SimulationInterrupted, SimulationResult
 from .segments import INTERRUPTED, Outcome, collect_result, run_segments
 from .system import build_system
@@ -90,10 +91,15 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         Ctrl-C (SIGINT) during the run, a ``KeyboardInterrupt``; ``err.result`` holds the
         partial result.
     """
-    run = _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_steps,
+    eps = perturbation()
+    if eps and S0 is not None and 0.0 < S0 < params.length:
+        S0 = float(S0) * (1.0 + eps)  # see tetherlib.model.roundoff (a test of printed digits)
+    run = _validate(params, S0, t_end, dt_out, rtol * (1.0 + eps), atol, max_step, proj_tol, max_steps,
                     max_output_bytes, initial)
     wall0 = time.perf_counter()
     sys = build_system(params, with_crawler=run["k"] > 0, S0=run["S0"])
+    if run["taut"] is not None:
+        sys.taut[:] = run["taut"]
     ctl = control(sys, params, run["rtol"], run["atol"], run["max_step"], run["proj_tol"])
     method = opt.check_method(params, method)
     stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"], method,
@@ -108,8 +114,14 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         finally:
             stepper.close()
     stepper.stats["wall_time"] = time.perf_counter() - wall0
+    if eps:
+        stepper.stats["roundoff"] = eps
     n = stepper.i_out
-    result = collect_result(params, run["S0"], sys, (stepper.grid[:n], stepper.out_Y[:n], stepper.grid_k[:n]),
+    if params.tether == "slack":
+        stepper.stats.update(releases=int(mon[MON_N_RELEASE]), snaps=int(mon[MON_N_SNAP]),
+                             pivots=int(mon[MON_N_PIVOT]))
+    result = collect_result(params, run["S0"], sys, (stepper.grid[:n], stepper.out_Y[:n], stepper.grid_k[:n],
+                                                     stepper.out_mode[:n]),
                             log, stepper.max_residual, stepper.stats, mon)
     if log.end == "interrupted":
         raise SimulationInterrupted(log.failure + "; the partial result is on this exception's .result", result)
@@ -199,11 +211,15 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
             f"~{need / 2**30:.3g} GiB of output, above the limit max_output_bytes={limit / 2**30:.3g} GiB; "
             "raise dt_out, lower t_end or N, or raise max_output_bytes")
     N = params.n_particles
+    taut = None
     if initial is not None:
-        Y, k = _check_initial(params, S0, initial)
+        Y, k, taut = _check_initial(params, S0, initial)
         joined = None
         if k > 0:
-            S0 = float((k - 1) * params.string_length + crawler_sigma(Y[: N + 1], k, build_system(params)))
+            sys0 = build_system(params)
+        if taut is not None:
+            sys0.taut[:] = taut
+        S0 = float((k - 1) * params.string_length + crawler_sigma(Y[: N + 1], k, sys0))
         drive.check_run(params, S0)
         if k > 0:
             drive.check_initial_speed(params, S0, Y, k)
@@ -216,10 +232,10 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
             Y = drive.start_moving(params, Y, drive.initial_slip(params, S0, Y, k))
     return {"S0": S0, "t_end": t_end, "rtol": rtol, "atol": atol, "proj_tol": proj_tol,
             "max_step": max_step, "max_steps": int(max_steps), "grid": output_grid(t_end, dt_out),
-            "Y": Y, "k": int(k), "joined": joined}
+            "Y": Y, "k": int(k), "joined": joined, "taut": taut}
 
 
-def _check_initial(params: TetherParams, S0, initial) -> tuple[np.ndarray, int]:
+def _check_initial(params: TetherParams, S0, initial) -> tuple[np.ndarray, int, np.ndarray | None]:
     if S0 is not None:
         raise ValueError(f"S0={S0!r} with initial=...: give one of them (S0=None with an initial state)")
     try:
@@ -232,14 +248,49 @@ def _check_initial(params: TetherParams, S0, initial) -> tuple[np.ndarray, int]:
         raise ValueError(f"initial Y0 has shape {Y0.shape}; a finite array of shape {(2 * (N + 1), 2)} is required")
     if isinstance(k0, bool) or not isinstance(k0, (int, np.integer)) or not 0 <= k0 <= N - 1:
         raise ValueError(f"initial k0={k0!r} must be an integer string index in 0..{N - 1} (0: no crawler)")
-    res = residual(Y0, int(k0), build_system(params))
-    if res > 1e-8:
-        raise ValueError(f"initial Y0 violates the constraints by {res:.3e} m; at most 1e-8 m is allowed")
+    sys = build_system(params)
+    taut = None
+    if params.tether == "slack":
+        taut = slack_start_modes(params, Y0)
+        sys.taut[:] = taut
+    res = residual(Y0, int(k0), sys)
+    if res > INITIAL_TOL:
+        what = "the unilateral constraints (l <= Lc) and the crawler's chord" if params.tether == "slack" else (
+            "the crawler's chord" if params.tether == "elastic" else "the constraints")
+        raise ValueError(f"initial Y0 violates {what} by {res:.3e} m; at most {INITIAL_TOL:g} m is allowed")
     if k0 > 0:
-        sig = crawler_sigma(Y0[: N + 1], int(k0), build_system(params))
+        sig = crawler_sigma(Y0[: N + 1], int(k0), sys)
         if not -1e-9 <= sig <= params.string_length + 1e-9:
             raise ValueError(f"initial crawler sigma={sig!r} m is off string {k0} (0..{params.string_length} m)")
-    return Y0, int(k0)
+    return Y0, int(k0), taut
+
+
+#: m, how far a given start may be from its constraints (``simulate(initial=...)``)
+INITIAL_TOL = 1e-8
+
+
+def slack_start_modes(params: TetherParams, Y0: np.ndarray) -> np.ndarray:
+    """The slack tether's string modes of a start: taut (1.0) where a string is at Lc (to
+    ``INITIAL_TOL``) and not shortening, slack (0.0) where it is shorter or its ends approach.
+
+    Raises ValueError, naming the string, where one is longer than Lc or at Lc and lengthening
+    (the start violates the unilateral constraint or its rate)."""
+    N = params.n_particles
+    M = N + 1
+    d = Y0[1:N] - Y0[:N - 1]
+    dv = Y0[M + 1:M + N] - Y0[M:M + N - 1]
+    ell = np.linalg.norm(d, axis=1)
+    Lc = params.string_length
+    rate = np.einsum("ij,ij->i", d, dv) / ell  # m/s, > 0 lengthening
+    v_tol = INITIAL_TOL * params.mean_motion
+    for j in np.nonzero(ell > Lc + INITIAL_TOL)[0]:
+        raise ValueError(f"initial Y0: string {j + 1} is {ell[j] - Lc:.3e} m longer than Lc = {Lc:g} m; "
+                         "an inextensible string is at most Lc long")
+    at = np.abs(ell - Lc) <= INITIAL_TOL
+    for j in np.nonzero(at & (rate > v_tol))[0]:
+        raise ValueError(f"initial Y0: string {j + 1} is at Lc and lengthening at {rate[j]:.3e} m/s; "
+                         "a taut string's ends cannot separate")
+    return (at & (rate >= -v_tol)).astype(float)
 
 
 class _SigintFlag:
@@ -279,6 +330,7 @@ class _CompiledIntegrator:
         self.method = method
         self.sys, self.ctl, self.grid, self.max_steps = sys, ctl, grid, max_steps
         self.out_Y = np.zeros((grid.size, 2 * M + sys.n_acc, 2))
+        self.out_mode = np.zeros((grid.size, mode_columns(sys)))
         self.grid_k = np.zeros(grid.size, dtype=np.int64)
         self.i_out, self.h = 0, 0.0
         if method == "verlet":
@@ -305,10 +357,11 @@ class _CompiledIntegrator:
             if self.method == "verlet":
                 seg = verlet.integrate_segment(t, Y, t_stop, self.h, self.h_slack, k, self.sys,
                                                min(self.chunk, left),
-                                               self.grid, self.out_Y, self.i_out, self.mon)
+                                               self.grid, self.out_Y, self.i_out, self.mon, self.out_mode)
             else:
                 seg = ci.integrate_segment(t, Y, t_stop, self.h, k, self.sys, self.ctl,
-                                           min(self.chunk, left), self.grid, self.out_Y, self.i_out, self.mon)
+                                           min(self.chunk, left), self.grid, self.out_Y, self.i_out, self.mon,
+                                           self.out_mode)
             self.grid_k[self.i_out:seg.i_out] = k
             self.i_out, self.h = seg.i_out, seg.h
             self.stats["steps"] += seg.n_steps

@@ -15,7 +15,7 @@ from .params import TetherParams
 CODES = {
     "gravity": {"exact": cs.GRAV_EXACT, "linear": cs.GRAV_LINEAR},
     "crossing": {"elastic": cs.CROSS_ELASTIC, "plastic": cs.CROSS_PLASTIC, "paper": cs.CROSS_PAPER},
-    "tether": {"rigid": cs.TETHER_RIGID, "elastic": cs.TETHER_ELASTIC},
+    "tether": {"rigid": cs.TETHER_RIGID, "elastic": cs.TETHER_ELASTIC, "slack": cs.TETHER_SLACK},
     "drive": {"none": cs.DRIVE_NONE, "speed": cs.DRIVE_SPEED, "force": cs.DRIVE_FORCE},
 }
 
@@ -65,4 +65,8 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
         mu=float(params.mu), R0=float(params.orbit_radius),
         gravity=CODES["gravity"][params.gravity], crossing=CODES["crossing"][params.crossing],
         tether=CODES["tether"][params.tether], k_axial=float(k_axial), c_damp=c_damp,
-        n_acc=n_acc, ws=ws, lam=lam, drive=drive, drive_par=drive_parameters(params, S0))
+        n_acc=n_acc, ws=ws, lam=lam, drive=drive, drive_par=drive_parameters(params, S0),
+        taut=np.ones(max(params.n_particles - 1, 1)),
+        restitution=float(params.e if params.tether == "slack" else 0.0),
+        last_snap=np.full(max(params.n_particles - 1, 1), -np.inf),
+        capture=np.full(1, -1, dtype=np.int64))

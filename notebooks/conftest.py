@@ -1,0 +1,34 @@
+"""nbval runs every notebook perturbed at round-off level (``tetherlib.model.roundoff``).
+
+The stored outputs come from unperturbed runs (``make notebooks``); nbval compares the printed
+text of a run whose start and tolerances are moved by a relative 1e-12, as another CPU's last
+bits would move them. A printed digit that changes is one another machine would not reproduce:
+print what is stable instead (a bound, an order of magnitude, a rounded value with its spread).
+Only the notebook kernels get the variable; the unit tests in the same process do not.
+"""
+import os
+
+import pytest
+
+from tetherlib.model.roundoff import ENV
+
+#: the relative perturbation of every run in a notebook under test
+ROUNDOFF = "1e-12"
+
+
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)
+def pytest_runtest_setup(item):
+    # nbval starts a notebook's kernel while its first cell is set up: the kernel inherits the
+    # environment of that moment
+    if type(item).__name__ != "IPyNbCell":
+        yield
+        return
+    old = os.environ.get(ENV)
+    os.environ[ENV] = ROUNDOFF
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ[ENV]
+        else:
+            os.environ[ENV] = old

@@ -1,0 +1,110 @@
+"""A crawler captured at a joint: it moves with the joint's particle until the motion lets it go.
+
+Where the crawler cannot pass a joint (the crossing map leaves it no speed past it, it would
+re-cross the joint at once, or it rattles back and forth across it: caught in a fold), it is
+captured there: a plastic impact with particle J (its velocity relative to J goes to zero, the
+tether taking the impulse with its own mobility, as in a crossing), after which crawler and
+particle move as one body of mass m_J + m_c (``sys.minv[J]`` merged; ``sys.capture[0]`` = J; the
+crawler's row copies particle J's, ``tetherlib.core.dynamics``). The kinetic energy the impact
+takes is returned for the run's loss ledger.
+
+It is let go where, placed on one of the two strings at J and free to slide, it would move away
+from J: ``slide`` is its acceleration relative to particle J along string J+1 (forward) or, with
+the sign turned, along string J (back), from the constrained solve of the crawler on that
+string with its velocity relative to J zero. Both <= 0 is a valley (the fold holds it); the
+first to turn positive, located on the integrator's dense output, lets it go that way.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .crossing import contact_matrix
+from .dynamics import rhs
+from .rigid import project_velocities
+from .system import TETHER_ELASTIC
+
+#: ``Segment`` status: a captured crawler goes onto string J+1 / back onto string J
+FREE_FORWARD = 3
+FREE_BACKWARD = 4
+
+
+@njit(cache=True)
+def kinetic(vel, m):
+    s = 0.0
+    for i in range(vel.shape[0]):
+        s += m[i] * (vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
+    return 0.5 * s
+
+
+@njit(cache=True)
+def merge(pos, vel, J, sys):
+    """Capture the crawler (at particle J) in place: the plastic impact that brings its velocity
+    relative to J to zero, then crawler and particle as one body. Returns the kinetic energy the
+    impact took, J."""
+    N = pos.shape[0] - 1
+    ke0 = kinetic(vel, sys.m)
+    k00, k01, k10, k11, det = contact_matrix(pos, J, sys)
+    ux = vel[N, 0] - vel[J, 0]
+    uy = vel[N, 1] - vel[J, 1]
+    # P = K^-1 (0 - u): the internal impulse on the crawler (-P on particle J)
+    px = -(k11 * ux - k01 * uy) / det
+    py = -(-k10 * ux + k00 * uy) / det
+    vel[N, 0] += sys.minv[N] * px
+    vel[N, 1] += sys.minv[N] * py
+    vel[J, 0] -= sys.minv[J] * px
+    vel[J, 1] -= sys.minv[J] * py
+    pos[N, 0] = pos[J, 0]
+    pos[N, 1] = pos[J, 1]
+    if sys.tether != TETHER_ELASTIC:
+        project_velocities(pos, vel, 0, sys)  # -P through the taut strings, as in a crossing
+    sys.minv[J] = 1.0 / (sys.m[J] + sys.m[N])
+    sys.capture[0] = J
+    vel[N, 0] = vel[J, 0]  # equal to round-off already: now exactly, as the rows are one body's
+    vel[N, 1] = vel[J, 1]
+    return ke0 - kinetic(vel, sys.m)
+
+
+@njit(cache=True)
+def unmerge(sys):
+    """Let the captured crawler go: particle J's own mass again; returns J."""
+    J = sys.capture[0]
+    sys.minv[J] = 1.0 / sys.m[J]
+    sys.capture[0] = -1
+    return J
+
+
+@njit(cache=True)
+def slide(t, Y, sys, forward, F):
+    """The captured crawler's acceleration relative to particle J along string J+1 (forward) or
+    toward J-1 along string J (back), m/s^2, were it free to slide there: > 0 lets it go that
+    way. ``F`` is scratch of Y's shape; ``sys`` is left as it was."""
+    M = sys.minv.shape[0]
+    N = M - 1
+    J = sys.capture[0]
+    k = J + 1 if forward else J
+    merged = sys.minv[J]
+    sys.minv[J] = 1.0 / sys.m[J]
+    sys.capture[0] = -1
+    rhs(t, Y, F, k, sys)
+    sys.minv[J] = merged
+    sys.capture[0] = J
+    ex = Y[k, 0] - Y[k - 1, 0]
+    ey = Y[k, 1] - Y[k - 1, 1]
+    g = ((F[M + N, 0] - F[M + J, 0]) * ex + (F[M + N, 1] - F[M + J, 1]) * ey) / math.sqrt(ex * ex + ey * ey)
+    return g if forward else -g
+
+
+@njit(cache=True)
+def free_measure(t, Y, sys, F):
+    """(largest slide measure, its direction: FREE_FORWARD or FREE_BACKWARD); > 0 lets it go.
+    A joint next to an end body offers only the string away from it."""
+    N = sys.minv.shape[0] - 1
+    J = sys.capture[0]
+    gf = slide(t, Y, sys, True, F) if J + 1 <= N - 1 else -np.inf
+    gb = slide(t, Y, sys, False, F) if J >= 1 else -np.inf
+    if gf >= gb:
+        return gf, FREE_FORWARD
+    return gb, FREE_BACKWARD
