@@ -189,10 +189,16 @@ def test_cli_elastic_same_keys(capsys):
     assert el["min_tension"] >= 0.0 and el["end"] == "subsatellite"
 
 
-def test_stuck_crawler_is_an_end_not_a_failure():
-    # the plastic map leaves the crawler moving back at a folded joint near the subsatellite
+def test_a_crawler_the_map_cannot_pass_is_captured_not_stuck():
+    # the plastic map leaves the crawler moving back at a folded joint near the subsatellite:
+    # it is captured there (and let go when the tether's motion allows), not stuck
     r = tl.simulate(tl.MAST.with_(crossing="plastic"), 650.0)
-    assert r.end == "stuck" and r.arrival_time is None
-    st = r.stats["stuck"]
-    assert st["joint"] == 97 and "cannot pass" in st["reason"] and abs(st["bend_deg"]) > 90.0
-    assert r.t_final == pytest.approx(1605.346, abs=1e-3)
+    assert r.end == "subsatellite" and "stuck" not in r.stats
+    first = r.captures[0]
+    assert first["joint"] == 97 and "no speed past" in first["reason"]
+    assert first["t"] == pytest.approx(1605.346, abs=1e-3) and first["energy_lost"] > 0.0
+    # booked: the balance closes with the captures' losses in it (and the plastic map's own
+    # losses at its crossings, which it does not book: they are in the crossing log)
+    assert r.impact_loss[-1] == pytest.approx(r.captures["energy_lost"].sum(), rel=1e-12)
+    q = r.energy_balance
+    assert abs(q[-1] - q[0] - r.crossings["d_kinetic_energy"].sum()) < 1e-8 * r.energy_scale

@@ -137,10 +137,10 @@ def test_motion_summary_coriolis_and_approach(six):
     assert m["crawler_moves"] == "down" and m["x_early"]["crawler"] > 0 and m["coriolis_ok"]
     t = six.time_within(100.0)
     i = np.searchsorted(six.t, t)
-    # interpolated between the two samples that bracket s = L - 100 m
+    # located on the dense output between the two samples that bracket s = L - 100 m
     assert six.s[i - 1] < 900.0 <= six.s[i]
     assert six.t[i - 1] <= t <= six.t[i]
-    assert six.time_within(1e-3) <= six.t_final
+    assert six.time_to_reach(1000.0) == six.t_final  # the arrival
     table = cmp.figure_table(six, "fig4")
     assert "subsatellite" in table and "604.2 m" in table
     stable = cmp.figure_table(six, "fig4", stable=True)

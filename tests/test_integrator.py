@@ -6,7 +6,7 @@ from scipy.integrate import DOP853, solve_ivp
 import tetherlib as tl
 from tetherlib import build_system
 from tetherlib.core import integrator as ig
-from tetherlib.core.monitor import new_monitor
+from tetherlib.core.monitor import mode_columns, new_monitor
 from tetherlib.model.initial import starting_string, straight_state
 from tetherlib.reference.scipy_driver import atol_vector, joint_events, scipy_rhs
 
@@ -26,7 +26,8 @@ def _compiled(params, Y, k, t_stop, t_out=(), *, t0=0.0, h0=1.0, proj_tol=NO_PRO
     t_out = np.asarray(t_out, dtype=float)
     out_Y = np.zeros((t_out.size,) + Y.shape)
     ctl = ig.Control(rtol, ATOL, ATOL * sys.n, ATOL, t_stop - t0, proj_tol)
-    ret = ig.integrate_segment(t0, Y.copy(), t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 0, new_monitor(()))
+    ret = ig.integrate_segment(t0, Y.copy(), t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 0, new_monitor(()),
+                               np.zeros((t_out.size, mode_columns(sys))))
     return ret, out_Y
 
 

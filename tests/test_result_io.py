@@ -66,8 +66,14 @@ def test_older_files_without_the_work_arrays_load_as_zeros(result, saved, tmp_pa
         del m[a]
     back = SimulationResult.load(_write(tmp_path / "old.npz", m))
     for a in added:
-        if a == "events":  # a table: an older file has located none
-            assert back.events.dtype == result.events.dtype and back.events.size == 0
+        if a in ("events", "captures"):  # a table: an older file has none
+            assert getattr(back, a).dtype == getattr(result, a).dtype and getattr(back, a).size == 0
+            continue
+        if a == "taut":  # no string modes (not the slack tether)
+            assert back.taut.shape == (result.t.size, 0)
+            continue
+        if a == "captured":  # never captured
+            assert back.captured.shape == (result.t.size,) and np.all(back.captured == -1)
             continue
         assert getattr(back, a).shape == (result.t.size,) and not getattr(back, a).any()
     assert back.t.tobytes() == result.t.tobytes()

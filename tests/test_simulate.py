@@ -140,11 +140,14 @@ def test_several_joints_per_step_are_crossed_in_order():
     c = r.crossings
     assert r.end == "subsatellite"
     assert np.all(np.diff(c["t"]) > 0)
-    # joints visited form a walk: each crossing continues from the string the last one left on
+    # joints visited form a walk: each crossing continues from the string the last one left on,
+    # unless the crawler was captured at a joint in between (it is let go onto either string)
     string_after = np.where(c["direction"] > 0, c["joint"] + 1, c["joint"])
     string_before = np.where(c["direction"] > 0, c["joint"], c["joint"] + 1)
     assert string_before[0] == r.k[0]
-    assert np.all(string_before[1:] == string_after[:-1])
+    held = np.array([np.any((r.captures["t"] >= a) & (r.captures["t"] <= b)) for a, b in zip(c["t"][:-1], c["t"][1:])],
+                    dtype=bool)
+    assert np.all((string_before[1:] == string_after[:-1]) | held)
     assert r.n_crossings >= 400 - 360
     # none skipped or misordered: the first crossings agree with a tight-tolerance run
     ref = simulate(p, 900.0, t_end=float(c["t"][20]) + 1.0, dt_out=1000.0)

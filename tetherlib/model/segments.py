@@ -336,7 +336,8 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
     modes = np.zeros((ts.size, ncol))
     modes[:, cm.MODE_CAPTURE] = -1.0  # (no mode rows: no capture, every string taut)
     modes[:, cm.MODE_TAUT:] = 1.0
-    modes[:n_grid] = np.asarray(mode_grid, dtype=float).reshape(n_grid, -1)[:, :ncol]
+    if n_grid:
+        modes[:n_grid] = np.asarray(mode_grid, dtype=float).reshape(n_grid, -1)[:, :ncol]
     for i, row in enumerate(log.mode):
         modes[n_grid + i, :row.size] = row
     is_ev = np.concatenate([np.zeros(n_grid, bool), np.ones(len(log.t), bool)])

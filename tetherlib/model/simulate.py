@@ -217,9 +217,9 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
         joined = None
         if k > 0:
             sys0 = build_system(params)
-        if taut is not None:
-            sys0.taut[:] = taut
-        S0 = float((k - 1) * params.string_length + crawler_sigma(Y[: N + 1], k, sys0))
+            if taut is not None:
+                sys0.taut[:] = taut
+            S0 = float((k - 1) * params.string_length + crawler_sigma(Y[: N + 1], k, sys0))
         drive.check_run(params, S0)
         if k > 0:
             drive.check_initial_speed(params, S0, Y, k)
