@@ -20,6 +20,17 @@ except KeyboardInterrupt:
     _sys.stderr.write("tetherlib: interrupted\n")
     raise SystemExit(130) from None
 
+
+
+def load(path, max_bytes: float | None = None) -> "SimulationResult":
+    """Read a result written by ``SimulationResult.save`` or ``simulate --out`` (a ``.npz`` file).
+
+    The same as :meth:`SimulationResult.load`: the file's layout, shapes and metadata are checked
+    before its arrays are loaded; ``max_bytes`` (bytes, default 2 GiB) refuses larger files.
+    """
+    return SimulationResult.load(path, max_bytes=max_bytes)
+
+
 __all__ = ["MAST", "MAST_6", "TetherParams", "SimulationError", "SimulationInterrupted",
-           "SimulationResult", "build_system", "simulate", "sweep"]
+           "SimulationResult", "build_system", "load", "simulate", "sweep"]
 __version__ = "0.2.0"

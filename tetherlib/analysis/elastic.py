@@ -19,6 +19,7 @@ from ..model.result import SimulationError, SimulationResult
 from ..model.simulate import simulate
 from ..model.system import build_system
 from .closed_forms import equilibrium_tensions
+from .progress import Progress
 
 
 def run(params: TetherParams, S0, **kwargs) -> tuple[SimulationResult, str]:
@@ -192,15 +193,31 @@ def _run_job(job):
     return run(params, S0, **kwargs)
 
 
-def run_all(jobs, workers: int = 2) -> list[tuple[SimulationResult, str]]:
+def run_all(jobs, workers: int = 2, progress: bool = False) -> list[tuple[SimulationResult, str]]:
     """``run(params, S0, **kwargs)`` for every job ``(params, S0, kwargs)`` on a process pool
-    (``workers`` processes; 1: in this process), results in the order of ``jobs``."""
+    (``workers`` processes; 1: in this process), results in the order of ``jobs``.
+
+    ``progress``: runs done and the time left on stderr (``tetherlib.analysis.progress``)."""
     jobs = list(jobs)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers={workers!r} must be an integer >= 1")
-    if workers == 1 or len(jobs) < 2:
-        return [_run_job(j) for j in jobs]
-    from concurrent.futures import ProcessPoolExecutor
+    bar = Progress(len(jobs), desc="runs", unit="run") if progress else None
+    try:
+        if workers == 1 or len(jobs) < 2:
+            out = []
+            for j in jobs:
+                out.append(_run_job(j))
+                if bar is not None:
+                    bar.update()
+            return out
+        from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-        return list(pool.map(_run_job, jobs))
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+            futures = [pool.submit(_run_job, j) for j in jobs]
+            for _ in as_completed(futures):
+                if bar is not None:
+                    bar.update()
+            return [f.result() for f in futures]
+    finally:
+        if bar is not None:
+            bar.close()

@@ -6,12 +6,15 @@ interrupted write, a foreign line), JSON that is not an object, an object withou
 fields ``case_id`` and ``code``, or a field of the wrong type. Writing only appends, and only
 while holding an exclusive lock on the sidecar file ``<out>.lock`` (``fcntl.flock``; the lock
 is dropped by the system when its holder ends, however it ends), so that a second sweep on the
-same file refuses at once (:class:`SweepFileBusy`) instead of running every case twice.
+same file refuses at once (:class:`SweepFileBusy`) instead of running every case twice. The
+lock file is removed when its sweep ends (a killed sweep leaves it behind; it is harmless, the
+next sweep takes it over).
 """
 from __future__ import annotations
 
 import json
 import os
+import sys
 import warnings
 from pathlib import Path
 
@@ -104,15 +107,25 @@ class WriteLock:
     def __enter__(self) -> "WriteLock":
         if fcntl is None:
             return self
-        fh = open(self.lock_path, "a+")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.seek(0)
-            holder = fh.read().strip() or "?"
+        while True:
+            fh = open(self.lock_path, "a+")
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.seek(0)
+                holder = fh.read().strip() or "?"
+                fh.close()
+                raise SweepFileBusy(f"out={str(self.path)!r} is being written by another sweep (pid {holder}, lock "
+                                    f"{self.lock_path.name}); wait for it to finish or give another out") from None
+            # the sweep that held it may have removed the lock file between our open and our
+            # lock (see __exit__): a lock on a removed file locks nothing, so take the new file
+            try:
+                same = os.stat(self.lock_path).st_ino == os.fstat(fh.fileno()).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
             fh.close()
-            raise SweepFileBusy(f"out={str(self.path)!r} is being written by another sweep (pid {holder}, lock "
-                                f"{self.lock_path.name}); wait for it to finish or give another out") from None
         fh.seek(0)
         fh.truncate()
         fh.write(f"{os.getpid()}\n")
@@ -122,6 +135,12 @@ class WriteLock:
 
     def __exit__(self, *exc) -> bool:
         if self._fh is not None:
+            # removed while still locked, so that no other sweep can hold a lock on this file
+            # while it still has its name (one that opened it meanwhile sees it gone, above)
+            try:
+                self.lock_path.unlink()
+            except FileNotFoundError:
+                pass
             fcntl.flock(self._fh, fcntl.LOCK_UN)
             self._fh.close()
             self._fh = None
@@ -148,3 +167,26 @@ def append_record(path, rec: dict) -> None:
         fh.write(text + "\n")
         fh.flush()
         os.fsync(fh.fileno())
+
+
+def resumable(path, code: str, wanted: set, columns=(), retry_failed: bool = False, report: bool = False) -> dict:
+    """The records of ``path`` a resumed sweep takes instead of running their cases again: made
+    by ``code`` (``sweeps.code_fingerprint``) and, with ``retry_failed``, without an error.
+
+    ``report``: say on stderr how many of the ``wanted`` case ids are reused and how many stored
+    ones are run again (made by other code, or failed with ``retry_failed``). Returns case id -> record.
+    """
+    end_torn_line(path)
+    done, stale = {}, set()
+    for rec in read_records(path, columns):
+        if rec["code"] == code and not (retry_failed and rec.get("error")):
+            done[rec["case_id"]] = rec
+        elif rec["case_id"] in wanted:
+            stale.add(rec["case_id"])
+    stale -= set(done)
+    reused = len(wanted & set(done))
+    if report and (reused or stale):
+        again = f"; {len(stale)} stored ones run again (other code, or failed)" if stale else ""
+        print(f"sweep: {reused} of {len(wanted)} cases reused from {path}{again}; {len(wanted) - reused} to run",
+              file=sys.stderr, flush=True)
+    return done

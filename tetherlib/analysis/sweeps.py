@@ -34,6 +34,7 @@ from ..model.result import SimulationError
 from ..model.simulate import simulate
 from . import sweep_files
 from .sweep_files import SweepFileBusy, SweepFileWarning  # noqa: F401 -- part of this module's API
+from .progress import Progress
 from .sweep_pool import run_on, run_pool
 
 PARAM_FIELDS = tuple(f.name for f in fields(TetherParams) if f.init)
@@ -51,6 +52,8 @@ OUTPUT_COLUMNS = [
     ("min_tension", "f8"), ("neutral_point", "f8"), ("t_within_100m", "f8"), ("drive_work", "f8"),
     ("max_drive_force", "f8"), ("friction_loss", "f8"), ("dissipated", "f8"), ("wall_time", "f8"),
     ("error", "U200"),
+    # not stored in the file: True for a case taken from the file of an earlier run (resumed)
+    ("reused", "?"),
 ]
 _DEFAULTS = TetherParams().as_dict()
 
@@ -204,12 +207,12 @@ def to_table(records: list[dict]) -> np.ndarray:
         for name, dt in cols:
             v = rec.get(name)
             if v is None:
-                v = math.nan if dt == "f8" else (-1 if dt == "i8" else "")
+                v = math.nan if dt == "f8" else (-1 if dt == "i8" else (False if dt == "?" else ""))
             table[name][i] = v
     return table
 
 
-def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int = 2,
+def sweep(cases, out=None, executor=None, *, max_workers: int = 2,
           progress: bool = True, resume: bool = True, retry_failed: bool = False) -> np.ndarray:
     """Run every case of a grid on an executor and return the table of all of them.
 
@@ -219,19 +222,21 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
         Each a dict of TetherParams fields plus ``S0`` (m), ``t_end`` (s) and optionally
         ``dt_out`` (s), ``rtol``, ``atol``; missing fields take Table 1 defaults. See ``grid``.
     out : str or Path or None
-        JSON-lines file the records are appended to as cases finish (None: keep nothing);
-        checked (and its folder created) before any case runs, and locked while the sweep runs.
+        JSON-lines file the records are appended to as cases finish (default None: keep
+        nothing, nothing is written); checked (and its folder created) before any case runs,
+        and locked while the sweep runs (``<out>.lock``, removed at the end).
     executor : Executor or dask.distributed.Client or None
         Anything whose ``submit`` returns futures. None: a local process pool of
         ``max_workers`` processes, shut down at the end. ``"serial"``: run in this process.
     max_workers : int
         Processes of the default pool (>= 1).
     progress : bool
-        Show a tqdm progress bar over cases.
+        Show cases done and the time left on stderr (``tetherlib.analysis.progress``: a bar on
+        a terminal or in Jupyter, else a line every 30 s), and how many cases were reused.
     resume : bool
         Skip cases whose id is already in ``out`` (a rerun after an interruption), if the
         stored record was made by the same simulator source and record layout
-        (``code_fingerprint``).
+        (``code_fingerprint``); the table's ``reused`` column marks them.
     retry_failed : bool
         With ``resume``, run again cases whose stored record has an error.
 
@@ -262,15 +267,10 @@ def sweep(cases, out="results/sweep.jsonl", executor=None, *, max_workers: int =
         return _run(norm, ids, None, executor, max_workers, progress, {})
     out = check_output_file(out, "out")
     with sweep_files.WriteLock(out):
-        done: dict[str, dict] = {}
-        if resume:
-            sweep_files.end_torn_line(out)
-            code = code_fingerprint()
-            for rec in read_records(out):
-                if rec["code"] == code and not (retry_failed and rec.get("error")):
-                    done[rec["case_id"]] = rec
-        elif out.exists():
+        if not resume and out.exists():
             out.unlink()
+        done = sweep_files.resumable(out, code_fingerprint(), set(ids), table_columns(), retry_failed,
+                                     report=progress) if resume else {}
         return _run(norm, ids, out, executor, max_workers, progress, done)
 
 
@@ -279,11 +279,8 @@ def _run(norm, ids, out, executor, max_workers, progress, done) -> np.ndarray:
     for cid, c in zip(ids, norm):
         if cid not in done:
             todo.setdefault(cid, c)
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=len(set(ids)), initial=len(set(ids)) - len(todo), unit="case",
-                   desc="sweep", file=sys.stderr)
+    reused = set(done)
+    bar = Progress(len(set(ids)), len(set(ids)) - len(todo), "sweep") if progress and todo else None
 
     def keep(rec):
         done[rec["case_id"]] = rec
@@ -303,4 +300,4 @@ def _run(norm, ids, out, executor, max_workers, progress, done) -> np.ndarray:
     finally:
         if bar is not None:
             bar.close()
-    return to_table([done[cid] for cid in ids])
+    return to_table([dict(done[cid], reused=cid in reused) for cid in ids])

@@ -1,4 +1,4 @@
-"""Command line: ``python -m tetherlib simulate|bench|reproduce|sweep ...``.
+"""Command line: ``python -m tetherlib simulate|app|bench|reproduce|sweep ...``.
 
 Bad arguments exit with status 2 and one line naming the problem (no traceback), before
 anything runs: ``simulate`` checks the parameters, the memory the output and the JSON samples
@@ -12,11 +12,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+import os
 import sys
 import time
 from dataclasses import fields
-
-import numpy as np
 
 from ..model import options as opt
 from ..model.initial import check_s0
@@ -25,6 +24,7 @@ from ..model.outputs import check_output_file, dumps_finite, plain_message
 from ..model.params import TetherParams, _check_positive
 from ..model.result import SimulationError, SimulationInterrupted
 from ..model.simulate import MAX_OUTPUT_BYTES, output_bytes, simulate
+from .run_report import json_report, text_report
 
 #: sub-commands provided by other modules: name -> (module, help). Each module has
 #: ``add_arguments(parser)`` and ``run(args) -> int`` and is cheap to import.
@@ -48,18 +48,31 @@ PARAM_FLAGS = {
     "m_sub": ("--m-sub", "subsatellite mass, kg"),
     "m_crawler": ("--m-crawler", "crawler mass, kg"),
     "tether": ("--tether", "tether model"),
-    "axial_stiffness": ("--axial-stiffness", "elastic tether: axial stiffness EA, N (default 5e4 when elastic)"),
-    "damping_ratio": ("--damping-ratio", "elastic tether: damping ratio of each string's axial mode "
-                      "(default 0.02 when elastic)"),
-    "drive_speed": ("--drive-speed", "speed drive: the crawler's speed along the tether, m/s (> 0 toward "
-                    "the subsatellite, 0 holds it)"),
+    "axial_stiffness": ("--axial-stiffness", "elastic tether: axial stiffness EA, N"),
+    "damping_ratio": ("--damping-ratio", "elastic tether: damping ratio of each string's axial mode"),
+    "drive_speed": ("--drive-speed", "speed drive: the crawler's speed along the tether, m/s, > 0 toward "
+                    "the subsatellite, 0 holds it"),
     "drive_ramp": ("--drive-ramp", "speed drive: duration of the (1 - cos) speed ramps, s"),
     "stop_at": ("--stop-at", "speed drive: arc length from the mother where the crawler stops and the run ends, m"),
-    "drive_force": ("--drive-force", "force drive: thrust along the tether on the crawler, N (> 0 toward the "
-                    "subsatellite)"),
+    "drive_force": ("--drive-force", "force drive: thrust along the tether on the crawler, N, > 0 toward the "
+                    "subsatellite"),
     "friction": ("--friction", "force drive: Coulomb friction coefficient"),
     "friction_viscous": ("--friction-viscous", "force drive: viscous friction coefficient, N s/m"),
 }
+
+
+#: what the help says for a field whose default is None (not given): what happens then
+UNSET_DEFAULTS = {
+    "axial_stiffness": f"default {opt.AXIAL_STIFFNESS:g} with --tether elastic; not for the rigid tether",
+    "damping_ratio": f"default {opt.DAMPING_RATIO:g} with --tether elastic; not for the rigid tether",
+    "drive_speed": "default: no speed drive, the paper's free crawler",
+    "stop_at": "default: no stop, the crawler drives on to the end body",
+    "drive_force": "default: no force drive, the paper's free crawler",
+}
+
+#: the top-level help's description (plain text: argparse prints it as it is)
+DESCRIPTION = ("tetherlib: a flexible space tether with a crawler mass (Fujii et al.). Sub-commands: "
+               "simulate, app, bench, reproduce, sweep; 'python -m tetherlib COMMAND --help' for each.")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -75,14 +88,14 @@ def add_param_arguments(p: argparse.ArgumentParser, as_lists: bool = False) -> N
     defaults = {f.name: f.default for f in fields(TetherParams) if f.init}
     for name, (flag, help_) in PARAM_FLAGS.items():
         d = defaults[name]
+        shown = UNSET_DEFAULTS[name] if d is None else f"default {d}"
         if as_lists:
             extra = f" (comma list of: {', '.join(OPTIONS[name])})" if name in OPTIONS else " (comma list)"
-            p.add_argument(flag, dest=name, default=str(d), help=f"{help_}{extra}; default {d}")
+            p.add_argument(flag, dest=name, default=str(d), help=f"{help_}{extra}; {shown}")
         elif name in OPTIONS:
-            p.add_argument(flag, dest=name, choices=list(OPTIONS[name]), default=d, help=f"{help_} (default {d})")
+            p.add_argument(flag, dest=name, choices=list(OPTIONS[name]), default=d, help=f"{help_} ({shown})")
         else:
-            p.add_argument(flag, dest=name, type=param_type(name), default=d,
-                           help=f"{help_} (default {'not given' if d is None else d})")
+            p.add_argument(flag, dest=name, type=param_type(name), default=d, help=f"{help_} ({shown})")
 
 
 def param_type(name: str) -> type:
@@ -97,9 +110,13 @@ def _simulate_arguments(p: argparse.ArgumentParser) -> None:
     add_param_arguments(p)
     p.add_argument("--t-end", type=float, default=opt.T_END, help=f"s (default {opt.T_END:g})")
     p.add_argument("--dt-out", type=float, default=opt.DT_OUT, help=f"output grid spacing, s (default {opt.DT_OUT:g})")
-    p.add_argument("--sample-every", type=float, default=500.0, help="spacing of the JSON samples, s")
-    p.add_argument("--out", default=None, help="write the full result to this .npz file (folders are created)")
+    p.add_argument("--sample-every", type=float, default=500.0, help="spacing of the JSON samples, s (default 500)")
+    p.add_argument("--out", default=None,
+                   help="write the full result to this .npz file (folders are created); read it back with "
+                        "tetherlib.load(path)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (it is shown on stderr only when stderr is a terminal)")
     p.add_argument("--max-output-gib", type=float, default=MAX_OUTPUT_BYTES / 2**30,
                    help=f"refuse a run whose output would take more memory, GiB (default {MAX_OUTPUT_BYTES / 2**30:g})")
 
@@ -107,29 +124,6 @@ def _simulate_arguments(p: argparse.ArgumentParser) -> None:
 #: memory one JSON sample takes while the output is made, bytes (its dict, the clean copy and
 #: the text; measured ~1.6 kB), for the size check before the run
 JSON_SAMPLE_BYTES = 2048
-
-
-def _finite(x):
-    return None if x is None or not math.isfinite(x) else float(x)
-
-
-def samples(result, every: float) -> list[dict]:
-    """Samples at t = 0, every ``every`` s and the final time (nearest output sample; exact when
-    ``every`` is a multiple of the output spacing, as the CLI arranges). Of two output samples at
-    the same time (a crossing on the grid), the later one: the state after the event."""
-    t = result.t
-    times = np.append(np.arange(0.0, result.t_final, every), result.t_final)
-    # the nearest output time (the earlier of two equally near), then its last sample
-    j = np.clip(np.searchsorted(t, times), 1, t.size - 1) if t.size > 1 else np.zeros(times.size, int)
-    lower, upper = t[j - 1] if t.size > 1 else t[j], t[j]
-    nearest = np.where(np.abs(lower - times) <= np.abs(upper - times), lower, upper)
-    rows = np.searchsorted(t, nearest, side="right") - 1
-    orb = result.orbiting
-    N = result.params.n_particles
-    return [{"t": float(t[i]), "s": _finite(result.s[i]), "k": int(result.k[i]),
-             "mother": [float(v) for v in orb[i, 0]],
-             "subsatellite": [float(v) for v in orb[i, N - 1]],
-             "crawler": [float(v) for v in orb[i, N]]} for i in rows]
 
 
 #: run fields of the API as the flags that set them, for messages
@@ -182,31 +176,6 @@ def _check_run(args):
     return params, dt, limit, out
 
 
-def _report(res, args, params, wall, failed) -> tuple[str, dict, str | None]:
-    """(JSON text, the object, its error): no NaN or Infinity token; a non-finite number is
-    null and named in ``error``."""
-    d = {"arrival_time": res.arrival_time,
-         "arrival_end": res.end if res.arrival_time is not None else None,
-         "end": res.end, "t_final": res.t_final, "crossings": res.n_crossings,
-         "neutral_point": res.neutral_point,
-         "samples": samples(res, args.sample_every) if args.json else [],
-         "energy_drift": res.energy_drift, "angular_momentum_drift": res.angular_momentum_drift,
-         "max_constraint_residual": res.max_residual, "min_tension": res.min_tension,
-         # well-conditioned companions of the arrival time (see README: slack and buckling)
-         "first_negative_tension": res.slack()["first_time"],
-         "first_within_100m": (res.time_within(100.0) if res.S0 is not None else None),
-         # the crawler's drive (zeros without one): work done (J), largest force (N), friction loss (J)
-         "drive_work": float(res.drive_work[-1]), "max_drive_force": res.max_drive_force,
-         "friction_loss": float(res.friction_loss[-1]),
-         "wall_time": wall, "error": failed, "params": params.as_dict(), "S0": args.s0}
-    text, bad = dumps_finite(d)
-    if bad:
-        note = f"not finite: {', '.join(bad)}"
-        d["error"] = f"{failed}; {note}" if failed else note
-        text, _ = dumps_finite(d)
-    return text, d, d["error"]
-
-
 def _save(res, out) -> str | None:
     """Write the result to ``out`` (checked before the run); the error text if that failed."""
     try:
@@ -221,12 +190,18 @@ def _run_simulate(args) -> int:
         params, dt_out, limit, out = _check_run(args)
     except ValueError as err:
         return _error(err)
+    # a bar over simulated time with the time left, for a person at a terminal only: a log file
+    # or a pipe would get a carriage-return animation
+    progress = not args.no_progress and sys.stderr.isatty()
     t0 = time.perf_counter()
     try:
-        res = simulate(params, args.s0, t_end=args.t_end, dt_out=dt_out, max_output_bytes=limit)
+        res = simulate(params, args.s0, t_end=args.t_end, dt_out=dt_out, max_output_bytes=limit, progress=progress)
         failed = None
     except SimulationError as err:
         res, failed = err.result, plain_message(err)
+        if res is None:  # nothing computed: nothing to report or save
+            print(f"tetherlib simulate: error: {failed}", file=sys.stderr)
+            return 1
     except SimulationInterrupted as err:
         res = err.result
         kept = "nothing saved (give --out to keep the partial result)"
@@ -240,21 +215,21 @@ def _run_simulate(args) -> int:
         return _error(err)
     wall = time.perf_counter() - t0
     problem = None if out is None else _save(res, out)
-    text, _, error = _report(res, args, params, wall, failed)
+    text, d, error = json_report(res, args, params, wall, failed)
     if args.json:
         print(text)
     else:
-        print(res.summary())
-        print(f"wall time {wall:.2f} s")
-        if error:
-            print(f"FAILED: {error}")
+        print(text_report(res, d, wall, error))
     if problem:
         print(f"tetherlib simulate: error: {problem}", file=sys.stderr)
+    elif out is not None:  # on stderr with --json, so that stdout stays one JSON object
+        print(f"tetherlib simulate: wrote {out} ({res.t.size} samples; tetherlib.load to read it)",
+              file=sys.stderr if args.json else sys.stdout)
     return 1 if error or problem else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="tetherlib", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="tetherlib", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("simulate", help="simulate one case and report it")
     _simulate_arguments(p)
@@ -277,10 +252,15 @@ def _missing(name: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit status (130 after Ctrl-C, with one line)."""
+    """Run the command line; returns the exit status (130 after Ctrl-C, with one line; 141 when
+    the reader of stdout went away, e.g. ``| head``, without a traceback)."""
     try:
         args = build_parser().parse_args(argv)
         return int(args.run(args) or 0)
     except KeyboardInterrupt:
         print("tetherlib: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # stdout's reader has gone: point stdout at /dev/null so that the flush at exit is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141

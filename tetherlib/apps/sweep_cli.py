@@ -1,9 +1,12 @@
 """Command line of ``python -m tetherlib sweep``; the implementation is ``tetherlib.analysis.sweeps``.
 
-Cheap to import: numpy and the simulator are imported when the command runs. Everything is
-checked before a case runs: the values of every axis, the number of cases (``--max-cases``),
-``--out`` (its folder is created; a second sweep on the same file refuses) and the scheduler
-(``--connect-timeout``). Exit status: 0 all cases ran, 1 some failed, 2 refused, 130 Ctrl-C.
+Everything is checked before a case runs: the values of every axis, the number of cases
+(``--max-cases``), ``--out`` (its folder is created; a second sweep on the same file refuses)
+and the scheduler (``--connect-timeout``). Without ``--out`` nothing is written (the table is
+printed only); with it, finished cases are kept there as they finish and the same command
+resumes, saying how many cases it reused and marking their rows. Each row names its model (the
+tether with EA and zeta, the drive). Cases done and the time left go to stderr (``--no-progress``:
+not). Exit status: 0 all cases ran, 1 some failed, 2 refused, 130 Ctrl-C.
 """
 from __future__ import annotations
 
@@ -15,13 +18,16 @@ import numpy as np
 
 from ..analysis.sweeps import (
     MAX_CASES,
+    PARAM_FIELDS,
     RUN_FIELDS,
     SweepFileBusy,
     grid,
+    normalise_case,
     read_records,
     sweep,
 )
 from ..model.outputs import check_output_file, plain_message
+from ..model.params import TetherParams
 from .cli import PARAM_FLAGS, add_param_arguments, flagged, param_type
 
 #: default of --connect-timeout, s
@@ -53,17 +59,23 @@ def add_arguments(parser) -> None:
     """Arguments of the ``sweep`` sub-command."""
     parser.add_argument("--s0", required=True, help="S0 values, m: '600,650' or 'start:stop:count'")
     add_param_arguments(parser, as_lists=True)
-    parser.add_argument("--t-end", type=float, default=RUN_FIELDS["t_end"], help="s")
-    parser.add_argument("--dt-out", type=float, default=RUN_FIELDS["dt_out"], help="s")
-    parser.add_argument("--out", default="results/sweep.jsonl", help="JSON-lines output (resumed if it exists)")
-    parser.add_argument("--workers", type=int, default=2, help="processes of the local pool")
+    parser.add_argument("--t-end", type=float, default=RUN_FIELDS["t_end"],
+                        help=f"end time of every case, s (default {RUN_FIELDS['t_end']:g})")
+    parser.add_argument("--dt-out", type=float, default=RUN_FIELDS["dt_out"],
+                        help=f"output spacing, s (default {RUN_FIELDS['dt_out']:g})")
+    parser.add_argument("--out", default=None,
+                        help="JSON-lines file the cases are written to as they finish, and resumed from when it "
+                             "exists (default: none, the table is only printed and nothing is kept)")
+    parser.add_argument("--workers", type=int, default=2, help="processes of the local pool (default 2)")
     parser.add_argument("--scheduler", default=None, help="address of a dask scheduler to run on instead")
     parser.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT,
                         help=f"s to wait for --scheduler to answer (default {CONNECT_TIMEOUT:g})")
     parser.add_argument("--max-cases", type=int, default=MAX_CASES,
                         help=f"refuse a grid of more cases (default {MAX_CASES})")
     parser.add_argument("--fresh", action="store_true", help="discard earlier results in --out")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress on stderr (cases done and time left: a bar on a terminal, else a "
+                             "line every 30 s)")
 
 
 def _warn_one_line(message, category, filename, lineno, file=None, line=None):
@@ -120,7 +132,8 @@ def run(args) -> int:
             if args.workers < 1:
                 raise ValueError(f"--workers={args.workers} must be >= 1")
             cases = _cases(args)
-            check_output_file(args.out, "--out")
+            if args.out is not None:
+                check_output_file(args.out, "--out")
             client = _client(args)
             try:
                 table = sweep(cases, out=args.out, executor=client, max_workers=args.workers,
@@ -135,14 +148,41 @@ def run(args) -> int:
             print(f"tetherlib sweep: error: {plain_message(err)}", file=sys.stderr)
             return 1
         except KeyboardInterrupt:
-            kept = len(read_records(args.out))
-            print(f"tetherlib sweep: interrupted; {kept} finished cases kept in {args.out}; "
-                  "run the same command again to resume", file=sys.stderr)
+            if args.out is None:
+                print("tetherlib sweep: interrupted; nothing kept (give --out FILE to keep finished cases "
+                      "and resume)", file=sys.stderr)
+            else:
+                kept = len(read_records(args.out))
+                print(f"tetherlib sweep: interrupted; {kept} finished cases kept in {args.out}; "
+                      "run the same command again to resume", file=sys.stderr)
             return 130
-    for r in table:
-        print(f"N={r['n_particles']:4d} {r['lumping']:8s} {r['crossing']:8s} {r['gravity']:6s} "
-              f"S0={r['S0']:9.3f} -> {r['end']:12s} t={r['t_final']:9.1f} s "
-              f"crossings={r['n_crossings']:4d} {r['error']}")
-    n_err = int(np.sum(table["error"] != ""))
-    print(f"{len(table)} cases, {n_err} failed; results in {args.out}")
+    models = [model_label(case) for case in cases]
+    tw = max(len("tether"), *(len(t) for t, _ in models))
+    dw = max(len(d) for _, d in models) if any(d for _, d in models) else 0  # a drive column if any
+    drive = f"{'drive':{dw}s} " if dw else ""
+    print(f"{'N':>5} {'tether':{tw}s} {drive}{'lumping':8s} {'crossing':8s} {'gravity':7s} {'S0 (m)':>9s}  "
+          f"{'end':12s} {'t_final (s)':>11s} {'crossings':>9s}")
+    for (tether, driven), r in zip(models, table):
+        drive = f"{driven or 'none':{dw}s} " if dw else ""
+        print(f"{r['n_particles']:5d} {tether:{tw}s} {drive}{r['lumping']:8s} {r['crossing']:8s} {r['gravity']:7s} "
+              f"{r['S0']:9.3f}  {r['end']:12s} {r['t_final']:11.1f} {r['n_crossings']:9d}"
+              f"{'  (reused)' if r['reused'] else ''} {r['error']}".rstrip())
+    n_err, n_reused = int(np.sum(table["error"] != "")), int(np.sum(table["reused"]))
+    kept = (f"results in {args.out}" + (f" ({n_reused} reused from it)" if n_reused else "")
+            if args.out is not None else "results not kept (give --out FILE to keep them and to resume)")
+    print(f"{len(table)} cases, {n_err} failed; {kept}")
     return 1 if n_err else 0
+
+
+def model_label(case: dict) -> tuple[str, str]:
+    """The model of a case in a few words: the tether (``rigid``, ``elastic EA=5e+04 zeta=0.02``)
+    and the drive (``""`` for the free crawler, ``speed 0.1 m/s``, ``force 0.01 N mu=0.1``)."""
+    full = normalise_case(case)
+    p = TetherParams(**{k: full[k] for k in PARAM_FIELDS})
+    tether = "rigid" if p.tether == "rigid" else f"elastic EA={p.EA:.2g} zeta={p.zeta:g}"
+    if p.drive == "speed":
+        stop = f" stop {p.stop_at:g} m" if p.stop_at is not None else ""
+        return tether, f"speed {p.drive_speed:g} m/s ramp {p.drive_ramp:g} s{stop}"
+    if p.drive == "force":
+        return tether, f"force {p.drive_force:g} N mu={p.friction:g} c={p.friction_viscous:g}"
+    return tether, ""

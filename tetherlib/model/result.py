@@ -312,6 +312,17 @@ class SimulationResult:
             lines.append(f"some string pushed (min tension {self.min_tension:.3e} N): a real tether would go slack")
         return "\n".join(lines)
 
+    def __repr__(self) -> str:
+        # short on purpose: the dataclass's own repr prints every array (~60 kB for one run);
+        # summary() is the long readable form
+        p = self.params
+        model = p.tether if p.tether == "rigid" else f"elastic EA={p.EA:g} N"
+        drive = "" if p.drive == "none" else f", {p.drive} drive"
+        n = self.n_crossings
+        return (f"<SimulationResult N={p.n_particles} S0={self.S0} m, {model}, crossing={p.crossing}{drive}: "
+                f"end={self.end!r} at t={self.t_final:.1f} s, {n} crossing{'' if n == 1 else 's'}, "
+                f"{self.t.size} samples>")
+
     # -- persistence ---------------------------------------------------------------------
     _ARRAYS = ("t", "Y", "k", "sigma", "s", "tension", "energy", "angular_momentum", "jacobi",
                "residual", "strain_energy", "dissipated", "drive_work", "friction_loss", "drive_force", "is_event",
