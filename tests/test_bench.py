@@ -129,3 +129,16 @@ def test_from_json_judges_the_targets_again(tmp_path, capsys):
     assert len(lines) == 2 and all(ln.split()[0] == "n/a" for ln in lines)
     (tmp_path / "other.json").write_text("{}")
     assert main(["bench", "--from-json", str(tmp_path / "other.json")]) == 2
+
+
+def test_elastic_rows_have_headers(quick):
+    text = bench.report(quick).splitlines()
+    start = text.index(next(ln for ln in text if ln.startswith("elastic tether")))
+    section = text[start:text.index("targets:")]
+    headers = [ln for ln in section if "us/RHS" in ln or "wall s" in ln]
+    assert len(headers) == 3, section  # RHS, whole runs, cost against EA: each table has its header
+    for header in headers:  # the first row under each header has as many columns
+        row = section[section.index(header) + 1]
+        assert row.count("|") == header.count("|") >= 2, (header, row)
+    n_rows = len(quick["elastic"]["rhs"]) + len(quick["elastic"]["runs"]) + len(quick["elastic"]["vs_EA"])
+    assert sum(ln.count("|") >= 2 for ln in section) == n_rows + 3

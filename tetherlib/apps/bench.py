@@ -144,23 +144,32 @@ def _elastic_lines(m: dict, markdown: bool = False) -> list[str]:
     el = m.get("elastic")
     if not el:
         return []
-    bar = "|" if markdown else " |"
     lines = ["", "elastic tether (default integrator: Verlet, h = 0.5 / omega_max taut, h/4 once slack):"]
-    if markdown:
-        lines += ["", "| N | rigid us/RHS | elastic us/RHS | elastic / rigid |", "|---:|---:|---:|---:|"]
+    # the same column headers in text as in Markdown: a row of bare numbers says nothing
+    lines += ["", "| N | rigid us/RHS | elastic us/RHS | elastic / rigid |", "|---:|---:|---:|---:|"] if markdown \
+        else [f"  {'N':>5} | {'rigid us/RHS':>12} | {'elastic us/RHS':>14} | elastic / rigid"]
     for r in el["rhs"]:
-        lines.append(f"{'| ' if markdown else '  '}{r['N']}{bar} {r['rigid_s']['median'] * 1e6:.3g}{bar} "
-                     f"{r['elastic_s']['median'] * 1e6:.3g}{bar} {r['ratio_elastic_over_rigid']:.2f}x" + (" |" if markdown else ""))
-    if markdown:
-        lines += ["", "| run | wall s | end | steps | energy drift |", "|---|---:|---|---:|---:|"]
+        if markdown:
+            lines.append(f"| {r['N']}| {r['rigid_s']['median'] * 1e6:.3g}| {r['elastic_s']['median'] * 1e6:.3g}| "
+                         f"{r['ratio_elastic_over_rigid']:.2f}x |")
+        else:
+            lines.append(f"  {r['N']:>5} | {r['rigid_s']['median'] * 1e6:>12.3g} | {r['elastic_s']['median'] * 1e6:>14.3g} | "
+                         f"{r['ratio_elastic_over_rigid']:.2f}x")
+    lines += ["", "| run | wall s | end | steps | energy drift |", "|---|---:|---|---:|---:|"] if markdown \
+        else ["", f"  {'run':<36} | {'wall s':>8} | {'end at t':>22} | {'steps':>10} | energy drift"]
     for name, r in el["runs"].items():
-        lines.append(f"{'| ' if markdown else '  '}{name}{bar} {r['wall_s']['median']:.4g}{bar} {r['end']} at "
-                     f"{r['t_final']:.1f} s{bar} {r['steps']}{bar} {r['energy_drift']:.1e}" + (" |" if markdown else ""))
-    if markdown:
-        lines += ["", f"| EA (N), N=101 S0=650 to {m['config']['t_ea']:g} s | wall s | steps |", "|---:|---:|---:|"]
+        if markdown:
+            lines.append(f"| {name}| {r['wall_s']['median']:.4g}| {r['end']} at {r['t_final']:.1f} s| {r['steps']}| "
+                         f"{r['energy_drift']:.1e} |")
+        else:
+            lines.append(f"  {name:<36} | {r['wall_s']['median']:>8.4g} | {r['end'] + ' at ' + format(r['t_final'], '.1f') + ' s':>22} | "
+                         f"{r['steps']:>10} | {r['energy_drift']:.1e}")
+    lines += ["", f"| EA (N), N=101 S0=650 to {m['config']['t_ea']:g} s | wall s | steps |", "|---:|---:|---:|"] \
+        if markdown else ["", f"  cost against EA, N=101 S0=650 to {m['config']['t_ea']:g} s:",
+                          f"  {'EA (N)':>8} | {'wall s':>8} | steps"]
     for r in el["vs_EA"]:
-        lines.append(f"{'| ' if markdown else '  EA '}{r['EA']:.0e}{bar} {r['wall_s']:.3g}{bar} {r['steps']}"
-                     + (" |" if markdown else ""))
+        lines.append(f"| {r['EA']:.0e}| {r['wall_s']:.3g}| {r['steps']} |" if markdown else
+                     f"  {r['EA']:>8.0e} | {r['wall_s']:>8.3g} | {r['steps']}")
     return lines
 
 
