@@ -112,9 +112,33 @@ def plans(paths: list[Path], overrides: dict, fig_dir: Path) -> dict:
     known = set().union(*(notebook_parameters(p) for p in paths))
     unknown = sorted(set(overrides) - known)
     if unknown:
-        raise ValueError(f"-p {unknown[0]}: no selected notebook has a parameter {unknown[0]!r}; "
+        name = unknown[0]
+        for path in paths:  # assigned in the cell, but papermill cannot read its line
+            line = assigned_lines(path).get(name)
+            if line is not None:
+                raise ValueError(f"-p {name}: {path.name} sets {name} on line {line[0]} of its parameters "
+                                 f"cell, but papermill cannot read that line ({line[1]!r}; one '=' a line, "
+                                 "comments included); fix the line")
+        raise ValueError(f"-p {name}: no selected notebook has a parameter {name!r}; "
                          f"known: {', '.join(sorted(known))}")
     return {path: plan(path, overrides, fig_dir) for path in paths}
+
+
+def assigned_lines(path: Path) -> dict:
+    """Every name the notebook's ``parameters`` cell assigns, as Python reads it (not papermill):
+    name -> (line number in the cell, the line)."""
+    import nbformat
+
+    for cell in nbformat.read(path, as_version=4).cells:
+        if "parameters" in cell.metadata.get("tags", []):
+            lines = cell.source.splitlines()
+            try:
+                tree = ast.parse(cell.source)
+            except SyntaxError:
+                return {}
+            return {t.id: (node.lineno, lines[node.lineno - 1]) for node in tree.body
+                    if isinstance(node, ast.Assign) for t in node.targets if isinstance(t, ast.Name)}
+    return {}
 
 
 def failure(err: BaseException, path: Path) -> str:
