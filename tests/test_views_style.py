@@ -3,8 +3,11 @@
 Each kind is drawn on real (short) runs with the user's default font size set to 6 pt, so that
 only sizes the figure sets itself count: no text below 9 pt, no two texts overlapping, at most
 10 in wide at 100 dpi (shown unscaled in a notebook), the bodies in the same three colours in
-every kind, rcParams untouched.
+every kind, rcParams untouched. Every public figure function of ``tetherlib.views`` is drawn,
+and every artist it draws lies inside the canvas (the saved PNG) and inside the figure's tight
+bounding box (what a notebook's inline image is cropped to, ``bbox_inches="tight"``).
 """
+import inspect
 import itertools
 
 import matplotlib
@@ -14,15 +17,25 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from matplotlib.axis import Axis, Tick  # noqa: E402
 from matplotlib.colors import to_hex  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
+from matplotlib.transforms import Bbox  # noqa: E402
 
 import tetherlib as tl  # noqa: E402
 import tetherlib.views as tv  # noqa: E402
 from tetherlib.analysis import checks as rc  # noqa: E402
+from tetherlib.analysis import climber as cl  # noqa: E402
+from tetherlib.analysis import climber_study as cs  # noqa: E402
 from tetherlib.analysis import elastic as el  # noqa: E402
 from tetherlib.analysis import closed_forms as st  # noqa: E402
 from tetherlib.analysis.sweeps import sweep  # noqa: E402
+from tetherlib.views import climber_figures as cf  # noqa: E402
+from tetherlib.views import elastic_figures, paper_figures, study_figures  # noqa: E402
+
+#: the modules of the public figure functions (each returns a Figure)
+FIGURE_MODULES = (paper_figures, study_figures, elastic_figures, cf)
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +63,19 @@ def kinds(runs):
     vs_ea = {"N = 6, S0 = 650 m": np.array([(1e4, 1440.1), (1e5, 1440.2)],
                                            dtype=[("EA", "f8"), ("t_within_100m", "f8")])}
     twins = {"rigid": el.twin_divergence(tl.MAST_6, 650.0, t_end=300.0)}
+    climb, climbs = cs.transit_table(tl.MAST.with_(n_particles=2), [0.5], directions=(True,))
+    transit = climbs[(True, 0.5)]
+    legs, start = cs.transit_legs(tl.MAST.with_(n_particles=2), 0.5)
+    t_c, th_c, _ = cl.legs_closed_form(legs, start)
     return {
+        "pitch_histories": lambda: cf.plot_pitch_histories({"V = 0.5 m/s": transit["runs"]},
+                                                           {"V = 0.5 m/s": (t_c, th_c)}),
+        "libration_vs_speed": lambda: cf.plot_libration_vs_speed(
+            {"rigid closed form": (np.array([0.4, 0.5]), np.array([0.2, 0.27]))},
+            {"N = 2": (climb["speed"], climb["amplitude"])}, 3206.0, 1000.0, 1000.0),
+        "pause": lambda: cf.plot_pause(transit["runs"], transit["runs"], {"plain": (t_c, th_c)},
+                                       {"plain": transit["free"]}),
+        "climb": lambda: cf.plot_climb(transit["runs"], (t_c, th_c)),
         "slack_map": lambda: tv.plot_slack_map(e6),
         "energy_budget": lambda: tv.plot_energy_budget(e6),
         "rigid_limit": lambda: tv.plot_rigid_limit(limit),
@@ -80,7 +105,7 @@ def drawn(kinds):
     """Each kind drawn once under a 6 pt default font (the figure must set its own sizes)."""
     before = dict(matplotlib.rcParams)
     figs = {}
-    with matplotlib.rc_context({"font.size": 6.0}):
+    with matplotlib.rc_context({"font.size": 6.0, "figure.max_open_warning": 0}):  # all kept open
         for name, draw in kinds.items():
             fig = draw()
             fig.canvas.draw()
@@ -186,3 +211,97 @@ def test_plot_functions_draw_into_given_axes(runs):
             fig, ax = plt.subplots()
         assert draw(ax) is fig
         plt.close(fig)
+
+
+# -- every artist inside the picture ----------------------------------------------------------------
+def _public_figure_functions() -> dict:
+    return {f"{m.__name__.rsplit('.', 1)[1]}.{name}": f for m in FIGURE_MODULES
+            for name, f in vars(m).items()
+            if inspect.isfunction(f) and f.__module__ == m.__name__ and not name.startswith("_")}
+
+
+def test_every_public_figure_function_is_drawn_here(drawn, kinds):
+    """Each public figure function is called by some kind (found by wrapping it while drawing)."""
+    called = set()
+    functions = _public_figure_functions()
+    assert len(functions) >= 23
+    patches = []
+    for qual, f in functions.items():
+        module = next(m for m in FIGURE_MODULES if m.__name__.endswith(qual.split(".")[0]))
+
+        def wrapper(*a, _f=f, _q=qual, **kw):
+            called.add(_q)
+            return _f(*a, **kw)
+        patches.append((module, f.__name__, f))
+        setattr(module, f.__name__, wrapper)
+        if getattr(tv, f.__name__, None) is f:
+            patches.append((tv, f.__name__, f))
+            setattr(tv, f.__name__, wrapper)
+    try:
+        with matplotlib.rc_context({"figure.max_open_warning": 0}):
+            for draw in kinds.values():
+                fig = draw()
+                assert isinstance(fig, Figure)
+                plt.close(fig)
+    finally:
+        for module, name, f in patches:
+            setattr(module, name, f)
+    assert called == set(functions), sorted(set(functions) - called)
+
+
+def _drawn_artists(artist):
+    """The visible artists of a figure as they are drawn: ticks and grid lines only within the
+    view (an axis' extent counts the ticks it draws), nothing inside an invisible container."""
+    for child in artist.get_children():
+        if not child.get_visible() or isinstance(child, Tick):
+            continue
+        if isinstance(child, Axis):
+            yield child  # its tight bbox: the ticks and tick labels drawn, and its label
+            continue
+        yield child
+        yield from _drawn_artists(child)
+
+
+def _extent(artist, renderer):
+    """Pixel extent of what ``artist`` paints (clipped to its clip box), or None if nothing."""
+    if isinstance(artist, Axis):
+        box = artist.get_tightbbox(renderer)
+    elif isinstance(artist, Text) and not artist.get_text().strip():
+        return None
+    else:
+        try:
+            box = artist.get_window_extent(renderer)
+        except (TypeError, AttributeError, NotImplementedError):
+            return None
+    if box is None or not np.all(np.isfinite(box.get_points())) or (box.width <= 0 and box.height <= 0):
+        return None
+    clip = artist.get_clip_box() if artist.get_clip_on() else None
+    if clip is not None:
+        box = Bbox.intersection(box, clip)
+    return box
+
+
+def _outside(box, frame, tol=1.0) -> bool:
+    return box.x0 < frame.x0 - tol or box.y0 < frame.y0 - tol or box.x1 > frame.x1 + tol or box.y1 > frame.y1 + tol
+
+
+def test_every_artist_is_inside_the_canvas_and_the_inline_crop(drawn):
+    cut, cropped, counted = {}, {}, {}
+    for name, fig in drawn[0].items():
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        w, h = fig.canvas.get_width_height()
+        canvas = Bbox.from_bounds(0, 0, w, h)
+        tight = fig.get_tightbbox(renderer).transformed(fig.dpi_scale_trans)  # inches -> pixels
+        boxes = [(a, b) for a in _drawn_artists(fig) if a is not fig.patch
+                 and (b := _extent(a, renderer)) is not None]
+        counted[name] = len(boxes)
+        out = [f"{type(a).__name__} {b.bounds}" for a, b in boxes if _outside(b, canvas)]
+        lost = [f"{type(a).__name__} {b.bounds}" for a, b in boxes if _outside(b, tight)]
+        if out:
+            cut[name] = out[:4]
+        if lost:
+            cropped[name] = lost[:4]
+    assert min(counted.values()) > 10, counted  # the walk found the lines, texts and legends
+    assert not cut, cut  # the saved PNG (the whole canvas) holds every artist
+    assert not cropped, cropped  # so does the inline image, cropped to the tight bounding box

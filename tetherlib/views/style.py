@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.legend import Legend
 
 BODIES = ("mother", "subsatellite", "crawler")
 #: one colour per body, in every figure
@@ -89,16 +90,22 @@ def finish(fig: Figure) -> Figure:
 
 
 def _finish_axes(ax: Axes) -> None:
+    for extra in ax.artists:
+        if isinstance(extra, Legend):
+            # a second legend kept with ``ax.add_artist`` is clipped to the axes patch by it, and
+            # matplotlib then leaves it out of the figure's tight bounding box: constrained layout
+            # reserves no room for it and the inline image (bbox_inches="tight") cuts it off
+            extra.set_clip_on(False)
     ax.tick_params(which="both", labelsize=FONT["tick"])
     for axis in (ax.xaxis, ax.yaxis):
         axis.label.set_fontsize(FONT["label"])
         axis.get_offset_text().set_fontsize(FONT["tick"])
     ax.title.set_fontsize(FONT["title"])
-    legend = ax.get_legend()
-    if legend is not None:
-        for text in legend.get_texts():
-            text.set_fontsize(FONT["legend"])
-        legend.get_title().set_fontsize(FONT["legend"])
+    for legend in [ax.get_legend()] + [a for a in ax.artists if isinstance(a, Legend)]:
+        if legend is not None:
+            for text in legend.get_texts():
+                text.set_fontsize(FONT["legend"])
+            legend.get_title().set_fontsize(FONT["legend"])
 
 
 def save_figure(fig: Figure, path, dpi: int = DPI) -> Path:
