@@ -32,7 +32,8 @@ def test_controls_resimulate_and_redraw():
     assert _png(box) != first  # a new figure for the new run
     box.controls["N"].value = 11
     assert box.result().params.n_particles == 11
-    assert box.status.value == "crawler did not reach an end body; 0 joint crossings; run ended at 300.0 s"
+    assert box.status.value.startswith("the crawler had not reached an end body by the end time, t = 300.0 s")
+    assert box.status.value.endswith("heading for the subsatellite); 0 joint crossings")
 
 
 def test_full_explorer_reads_the_options_and_labels_alike():
@@ -70,7 +71,9 @@ def test_one_run_cache_is_shared():
 def test_failures_and_invalid_settings_are_shown_whole_not_cut(monkeypatch):
     partial = tl.simulate(tl.MAST_6, 600.0, t_end=100.0)
     message = ("integration stopped at t = 3410.3 s (string 2): the crawler re-crossed its joint at once "
-               "(trapped at a kink: crossings would pile up) -- a message longer than any figure title")
+               "(trapped at a kink: crossings would pile up) -- a message longer than any figure title; "
+               "the partial result is on this exception's .result")
+    shown = message.split("; the partial")[0]  # the API's pointer means nothing in a web page
 
     def failing(params, S0, t_end, dt_out):
         raise tl.SimulationError(message, partial)
@@ -79,7 +82,8 @@ def test_failures_and_invalid_settings_are_shown_whole_not_cut(monkeypatch):
     box = tv.full_explorer(params=tl.MAST_6, S0=600.0, t_end=1234.5, plot="crossings", animation_path=None)
     assert tv.RUNS.get(tl.MAST_6, 600.0, 1234.5, 10.0) == (partial, message)  # kept, with its partial result
     assert box.result() is partial
-    assert box.status.value == f"<b>failed</b>: {ex.html.escape(message)} (partial result drawn)"  # whole
+    assert box.status.value == (f"<b>failed</b>: the run failed: {ex.html.escape(shown)} "
+                                "(what was computed up to then is drawn)")  # whole
     assert len(box.output.outputs) == 1  # the partial result is drawn
 
     def invalid(**values):
@@ -119,3 +123,30 @@ def test_hint_only_replaces_widget_views_in_stored_outputs():
     assert nb.cells[0].outputs[1]["data"]["image/png"] == "iVBOR"
     assert "widgets" not in nb.metadata
     nbformat.validate(nb)
+
+
+def test_status_names_the_joint_and_the_reason_and_counts_right():
+    box = tv.full_explorer(params=tl.MAST.with_(n_particles=21), S0=600.0, animation_path=None)
+    box.controls["crossing"].value = "plastic"
+    r = box.result()
+    detail = r.stats["stuck"]
+    assert r.end == "stuck"
+    assert f"stuck at joint {detail['joint']}" in box.status.value and ex.html.escape(detail["reason"]) in box.status.value
+    assert box.status.value.endswith(f"; {r.n_crossings} joint crossings")
+    one = tv.s0_n_explorer("arc_length", params=tl.MAST_6, S0=650.0, t_end=1500.0)
+    assert one.result().n_crossings == 1 and one.status.value.endswith("; 1 joint crossing")
+
+
+def test_the_app_animation_is_offered_in_memory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    box = tv.full_explorer(params=tl.MAST_6, S0=650.0, t_end=300.0, download_animation=True, animation_path=None)
+    button = next(b for b in box.children[0].children if getattr(b, "description", "") == "animation")
+    button.click()
+    shown = box.children[-1]
+    link, image = shown.children
+    assert image.value[:6] == b"GIF89a" and image.format == "gif"
+    assert f'href="data:image/gif;base64,{ex.base64.b64encode(image.value).decode()}"' in link.value
+    assert 'download="tether_N6_S0_650_elastic.gif"' in link.value
+    assert list(tmp_path.iterdir()) == []  # nothing written where the server runs
+    box.controls["S0"].value = 640.0
+    assert shown.children == ()  # the animation of the old run is gone with it

@@ -22,6 +22,8 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-backg
                  "--disable-component-update", "--disable-sync", "--no-first-run"]
 ROOT = Path(__file__).resolve().parents[2]
 LATENCIES: list[tuple[str, str, float]] = []
+#: the app's memory under repeated page loads (test_app_memory.py): (moment, live kernels, MB)
+MEMORY: list[tuple[str, int, float]] = []
 
 
 def free_port() -> int:
@@ -87,7 +89,15 @@ def record_latency(where: str, control: str, seconds: float) -> None:
     LATENCIES.append((where, control, seconds))
 
 
+def record_memory(moment: str, kernels: int, rss_mb: float) -> None:
+    MEMORY.append((moment, kernels, rss_mb))
+
+
 def pytest_terminal_summary(terminalreporter):
+    if MEMORY:
+        terminalreporter.section("the app's memory (the app's processes: launcher, Voila server, kernels)")
+        for moment, kernels, rss in MEMORY:
+            terminalreporter.write_line(f"{moment:52s} {kernels:3d} kernels {rss:8.0f} MB RSS")
     if LATENCIES:
         terminalreporter.section("widget change latency (release of the control -> new figure image)")
         for where, control, seconds in LATENCIES:

@@ -57,12 +57,24 @@ def drag_s0(page, dx: float, timeout_s: float = 180.0) -> tuple[str, str, float]
 
 def select_n(page, value: int, timeout_s: float = 180.0) -> tuple[str, float]:
     """Choose N = ``value`` in the N selector; the previous choice and seconds to the new image."""
-    select = page.locator(f'{EXPLORER} .widget-dropdown:has(label:text-is("N")) select').first
+    return select_option(page, "N", str(value), timeout_s)
+
+
+def select_option(page, label: str, value: str, timeout_s: float = 180.0) -> tuple[str, float]:
+    """Choose ``value`` in the dropdown labelled ``label``; the previous choice and seconds to the
+    new image."""
+    select = page.locator(f'{EXPLORER} .widget-dropdown:has(label:text-is("{label}")) select').first
     before = select.locator("option:checked").inner_text()
     old_src = page.locator(FIGURE).first.get_attribute("src")
-    select.select_option(label=str(value))
+    select.select_option(label=value)
     chosen = time.perf_counter()
     return before, _wait_new_figure(page, old_src, timeout_s) - chosen
+
+
+def cut_texts(locator) -> list[str]:
+    """Texts of the elements of ``locator`` that do not fit in their box (shown cut or with ...)."""
+    return [t for t in locator.evaluate_all(
+        "els => els.filter(e => e.scrollWidth > e.clientWidth + 1).map(e => e.innerText)") if t.strip()]
 
 
 def error_texts(page) -> list[str]:

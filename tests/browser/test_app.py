@@ -1,8 +1,9 @@
 """``python -m tetherlib app``: the Voila app serves the explorer on 127.0.0.1 behind a token,
-redraws when S0 and N change, and stops with its kernel on Ctrl-C."""
+redraws when S0, N and the crossing change, speaks the reader's words, offers its animation as a
+download without writing a file, shows labels that fit, and stops with its kernel on Ctrl-C."""
 from __future__ import annotations
 
-import os
+import base64
 import re
 import signal
 import socket
@@ -15,7 +16,8 @@ import urllib.request
 import psutil
 import pytest
 from conftest import external, free_port, record_latency, screenshot, start, stop, wait_listening
-from explorer_page import drag_s0, error_texts, figure_hash, select_n, status_text, wait_figure
+from explorer_page import (EXPLORER, cut_texts, drag_s0, error_texts, figure_hash, select_n, select_option,
+                           status_text, wait_figure)
 
 
 @pytest.fixture()
@@ -23,15 +25,14 @@ def app(tmp_path):
     port = free_port()
     log = tmp_path / "app.log"
     cmd = [sys.executable, "-m", "tetherlib", "app", "--no-browser", "--port", str(port)]
-    env = dict(os.environ, TETHERLIB_APP_ANIMATION=str(tmp_path / "explorer.gif"))
-    proc = start(cmd, log, env=env, cwd=tmp_path)
+    proc = start(cmd, log, cwd=tmp_path)
     try:
         wait_listening(port, proc, log, timeout=120)
         t0 = time.monotonic()
         while not (m := re.search(r"open (http://\S+)", log.read_text())) and time.monotonic() - t0 < 30:
             time.sleep(0.2)
         assert m, f"the app printed no URL:\n{log.read_text()}"
-        yield {"proc": proc, "port": port, "url": m.group(1), "log": log}
+        yield {"proc": proc, "port": port, "url": m.group(1), "log": log, "cwd": tmp_path}
     finally:
         stop(proc)
 
@@ -72,6 +73,33 @@ def test_explorer_app_redraws_on_s0_and_n_and_stops_on_ctrl_c(app, page):
     screenshot(page, "app_changed")
     assert external(page.context.requests, {app["port"]}) == []
 
+    # crawlers stopped at a joint: the joint and the reason, in the reader's words
+    select_option(page, "crossing", "paper")  # N = 21: the printed map folds the tether
+    status = status_text(page)
+    assert re.search(r"stuck at joint \d+ at t = [\d.]+ s .*: it re-crosses the joint at once", status), status
+    screenshot(page, "app_paper_map")
+    select_option(page, "crossing", "plastic")
+    select_n(page, 101)
+    status = status_text(page)
+    assert re.search(r"stuck at joint \d+ at t = [\d.]+ s .*: the plastic map leaves it moving", status), status
+    assert re.search(r"; \d+ joint crossings?$", status) and not re.search(r"\b1 joint crossings", status), status
+    assert not re.search(r"\.result|exception|partial result", status), status
+
+    # the animation: shown and offered as a download, built in memory (no file where the server runs)
+    page.locator(f"{EXPLORER} button", has_text="animation").first.click()
+    link = page.locator(f"{EXPLORER} a[download]").first
+    link.wait_for(state="visible", timeout=240_000)
+    href = link.get_attribute("href")
+    assert href.startswith("data:image/gif;base64,") and link.get_attribute("download").endswith(".gif")
+    assert base64.b64decode(href.split(",", 1)[1])[:6] == b"GIF89a"
+    gif = page.locator(f"{EXPLORER} .widget-image").first
+    assert gif.evaluate("i => i.complete && i.naturalWidth > 0 && i.clientWidth == i.naturalWidth")  # not stretched
+    with page.expect_download() as download:
+        link.click()
+    assert download.value.suggested_filename == link.get_attribute("download")
+    screenshot(page, "app_animation")
+    assert sorted(p.name for p in app["cwd"].iterdir()) == ["app.log"], list(app["cwd"].iterdir())
+
     # the tabs beyond the paper: each simulates when first opened and shows its own figure
     for title, name in (("slack tether", "app_elastic"), ("driven climber", "app_climber")):
         page.get_by_role("tab", name=title).click()
@@ -81,7 +109,14 @@ def test_explorer_app_redraws_on_s0_and_n_and_stops_on_ctrl_c(app, page):
         assert img.evaluate("i => i.complete && i.naturalWidth > 0")
         assert "invalid setting" not in panel.inner_text() and "failed" not in panel.inner_text()
         assert not error_texts(page), error_texts(page)
+        # every label and button shows its whole text (the direction buttons were cut)
+        assert not cut_texts(panel.locator("button, label, .widget-label")), cut_texts(panel.locator("button, label"))
         screenshot(page, name)
+    # and every slider keeps a track to drag (a long description left one none)
+    tracks = panel.locator(".widget-slider .noUi-target").evaluate_all("els => els.map(e => e.clientWidth)")
+    assert tracks and min(tracks) >= 100, tracks
+    assert "pause at (m from the mother)" in panel.inner_text()
+    assert "up: subsatellite to mother" in panel.locator("button").all_inner_texts()
 
     page.close()
     survivors = stop(app["proc"], sig=signal.SIGINT)  # what Ctrl-C in the terminal sends

@@ -98,7 +98,8 @@ def ending_text(result: SimulationResult, error: str | None = None) -> str:
     t = f"t = {result.t_final:.1f} s"
     detail = end_detail(result)
     if error:
-        return f"the run failed at {t}: {plain_message(error)}"
+        error = plain_message(error)
+        return f"the run failed: {error}" if "t = " in error else f"the run failed at {t}: {error}"
     if result.end in ARRIVALS:
         if result.end == "stop":
             return f"the crawler stopped at {result.params.stop_at:g} m from the mother at {t}"

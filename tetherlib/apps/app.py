@@ -4,6 +4,22 @@ The app is the small notebook ``app.ipynb`` beside this module, served by Voila 
 127.0.0.1 with a random token unless ``--token`` is given; the URL to open is printed. Ctrl-C
 stops the server and its kernels. The notebook calls :func:`explorer`, the one place that names the
 views' explorer, so that a rename there is a one-line change here.
+
+Every page load starts a kernel of its own (~250 MB). When a page closes normally, Voila's page
+asks the server to shut its kernel down (a beacon on ``beforeunload``; it needs the ``_xsrf``
+cookie, which the app's prelaunch hook sets: ``app_config/voila.py``); when it does not (a tab
+that crashed, a laptop closed, a phone that dropped the tab, a lost network), the kernel is
+culled: jupyter_server's kernel manager, configured by :func:`voila_command`, checks every
+``--cull-interval`` seconds (default :data:`CULL_INTERVAL`) and shuts down a kernel that has had
+no page connected and no activity for ``--cull-idle-timeout`` seconds (default
+:data:`CULL_IDLE_TIMEOUT`; 0: never). These are ``MappingKernelManager.cull_idle_timeout``,
+``cull_interval`` and ``cull_connected=False`` (a page still open is never culled, however long
+its reader looks at it) and ``cull_busy=False`` (a kernel computing a run is not culled).
+The memory is then that of the open pages only. ``--max-kernels`` bounds it: a page load beyond
+that many live kernels is refused with a page saying to retry in a minute (HTTP 503).
+
+The "animation" button of the app builds the GIF in memory and offers it inline and as a download
+(a data URI): nothing is written into the server's working directory.
 """
 from __future__ import annotations
 
@@ -14,7 +30,6 @@ import signal
 import socket
 import subprocess
 import sys
-import tempfile
 import time
 import webbrowser
 from pathlib import Path
@@ -23,10 +38,16 @@ HERE = Path(__file__).resolve().parent
 APP_NOTEBOOK = HERE / "app.ipynb"
 #: a Jupyter data folder with the app's Voila template (Voila's lab template, no CDN requests)
 APP_SHARE = HERE / "app_share"
+#: the folder of the app's Voila configuration file, ``voila.py`` (its prelaunch hook)
+APP_CONFIG = HERE / "app_config"
 TEMPLATE = "tetherlib"
-#: where the "write animation" button writes (set by ``run`` for the app's kernel)
-ANIMATION_ENV = "TETHERLIB_APP_ANIMATION"
 HOST = "127.0.0.1"
+#: s without a connected page (and without activity) after which a kernel is culled
+CULL_IDLE_TIMEOUT = 60
+#: s between two checks for kernels to cull
+CULL_INTERVAL = 10
+#: live kernels (pages) the app serves at once by default; 0: no limit
+MAX_KERNELS = 0
 
 
 #: the app's tabs: title and the explorer it shows (the first one is built and run at start)
@@ -46,8 +67,8 @@ def explorer(**options):
     Parameters
     ----------
     **options
-        Passed to the first tab's explorer (e.g. ``S0``, ``params``, ``s0_range``).
-        ``animation_path`` defaults to ``$TETHERLIB_APP_ANIMATION`` or a GIF in the temporary folder.
+        Passed to the first tab's explorer (e.g. ``S0``, ``params``, ``s0_range``). Its
+        animation is offered as a download (``download_animation=True``), never written to a file.
 
     Returns
     -------
@@ -58,8 +79,8 @@ def explorer(**options):
 
     from ..views import climber_explorer, elastic_explorer, full_explorer
 
-    default = os.environ.get(ANIMATION_ENV) or str(Path(tempfile.gettempdir()) / "tetherlib_explorer.gif")
-    options.setdefault("animation_path", default)
+    options.setdefault("download_animation", True)
+    options.setdefault("animation_path", None)
     boxes = [full_explorer(**options), elastic_explorer(run=False), climber_explorer(run=False)]
     for box in boxes[1:]:
         box.status.value = "<i>opens with a first run when this tab is selected</i>"
@@ -83,6 +104,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--token", default=None,
                         help="access token (default: a random one; a token given here shows in the process list)")
     parser.add_argument("--no-browser", action="store_true", help="print the URL, do not open a browser")
+    parser.add_argument("--cull-idle-timeout", type=int, default=CULL_IDLE_TIMEOUT, metavar="S",
+                        help="shut down the kernel of a page that has been closed (no page connected, no "
+                             f"activity) for S seconds (default {CULL_IDLE_TIMEOUT}; 0: never)")
+    parser.add_argument("--cull-interval", type=int, default=CULL_INTERVAL, metavar="S",
+                        help=f"look for such kernels every S seconds (default {CULL_INTERVAL})")
+    parser.add_argument("--max-kernels", type=int, default=MAX_KERNELS, metavar="N",
+                        help="serve at most N pages at once (each a kernel of ~250 MB); a page load beyond "
+                             "that is refused with a message to retry (default 0: no limit)")
 
 
 def free_port() -> int:
@@ -102,12 +131,30 @@ def port_free(port: int) -> bool:
         return True
 
 
-def voila_command(port: int) -> list[str]:
+def voila_command(port: int, cull_idle_timeout: int = CULL_IDLE_TIMEOUT, cull_interval: int = CULL_INTERVAL,
+                  max_kernels: int = MAX_KERNELS) -> list[str]:
     """The Voila command line that serves the app notebook on ``127.0.0.1:port``; the token comes
-    from ``$JUPYTER_TOKEN`` (not on the command line, which every local user can read)."""
+    from ``$JUPYTER_TOKEN`` (not on the command line, which every local user can read).
+
+    Parameters
+    ----------
+    port : int
+    cull_idle_timeout, cull_interval : int
+        s: kernels without a connected page and idle that long are shut down (0: never), checked
+        every ``cull_interval`` s (jupyter_server's ``MappingKernelManager`` settings).
+    max_kernels : int
+        Live kernels at most (0: no limit): the app's kernel manager
+        (:class:`tetherlib.apps.app_kernels.BoundedKernelManager`) refuses more.
+    """
     return [sys.executable, "-m", "voila", str(APP_NOTEBOOK), f"--Voila.ip={HOST}", f"--port={port}",
             "--Voila.port_retries=0", "--Voila.auto_token=True", "--no-browser", f"--template={TEMPLATE}",
-            "--VoilaConfiguration.show_margins=True", "--VoilaConfiguration.show_tracebacks=True"]
+            "--VoilaConfiguration.show_margins=True", "--VoilaConfiguration.show_tracebacks=True",
+            "--Voila.config_file_paths", str(APP_CONFIG),
+            f"--MappingKernelManager.cull_idle_timeout={cull_idle_timeout}",
+            f"--MappingKernelManager.cull_interval={cull_interval}",
+            "--MappingKernelManager.cull_connected=False", "--MappingKernelManager.cull_busy=False",
+            "--VoilaConfiguration.multi_kernel_manager_class=tetherlib.apps.app_kernels.BoundedKernelManager",
+            f"--BoundedKernelManager.max_kernels={max_kernels}"]
 
 
 def _listening(port: int) -> bool:
@@ -138,6 +185,11 @@ def run(args) -> int:
         print(f"tetherlib app: error: --token={args.token!r} is blank: give a token or leave it out",
               file=sys.stderr)
         return 2
+    for flag, value, low in (("--cull-idle-timeout", args.cull_idle_timeout, 0), ("--cull-interval", args.cull_interval, 1),
+                             ("--max-kernels", args.max_kernels, 0)):
+        if value < low:
+            print(f"tetherlib app: error: {flag}={value} must be >= {low}", file=sys.stderr)
+            return 2
     if args.port and not port_free(args.port):
         print(f"tetherlib app: error: --port={args.port} is in use on {HOST}; give another or leave it out",
               file=sys.stderr)
@@ -147,9 +199,9 @@ def run(args) -> int:
     env = dict(os.environ, JUPYTER_TOKEN=token)
     # Voila finds its templates on JUPYTER_PATH; the app's own folder comes first
     env["JUPYTER_PATH"] = os.pathsep.join([str(APP_SHARE)] + ([env["JUPYTER_PATH"]] if env.get("JUPYTER_PATH") else []))
-    env.setdefault(ANIMATION_ENV, str(Path.cwd() / "tetherlib_explorer.gif"))
     # its own session: Ctrl-C reaches this process only, which then stops the server in order
-    proc = subprocess.Popen(voila_command(port), env=env, start_new_session=True)
+    proc = subprocess.Popen(voila_command(port, args.cull_idle_timeout, args.cull_interval, args.max_kernels),
+                            env=env, start_new_session=True)
     try:
         while proc.poll() is None and not _listening(port):
             time.sleep(0.2)
@@ -158,7 +210,11 @@ def run(args) -> int:
                   f"on {HOST}:{port}", file=sys.stderr)
             return 1
         url = f"http://{HOST}:{port}/?token={token}"
-        print(f"tetherlib app: open {url}  (Ctrl-C stops it)", flush=True)
+        culled = (f"kernels of closed pages stop after {args.cull_idle_timeout} s" if args.cull_idle_timeout
+                  else "kernels of closed pages are never culled")
+        limit = (f", at most {args.max_kernels} page{'' if args.max_kernels == 1 else 's'} at once"
+                 if args.max_kernels else "")
+        print(f"tetherlib app: open {url}  (Ctrl-C stops it; {culled}{limit})", flush=True)
         if not args.no_browser:
             webbrowser.open(url)
         return proc.wait()

@@ -1,6 +1,7 @@
-"""An animation of the tether, written to a GIF file (never stored in a notebook)."""
+"""An animation of the tether: a GIF file, or its bytes (never stored in a notebook)."""
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 from matplotlib.animation import FuncAnimation, PillowWriter
@@ -59,3 +60,19 @@ def write_animation(result: SimulationResult, path, n_frames: int = 60, fps: int
 
     FuncAnimation(fig, draw, frames=len(idx), blit=False).save(path, writer=PillowWriter(fps=fps), dpi=dpi)
     return path
+
+
+def animation_bytes(result: SimulationResult, **options) -> bytes:
+    """The GIF of :func:`write_animation` as bytes, for a download or an inline image.
+
+    Written to a private temporary folder (Pillow writes files) that is removed at once: nothing
+    is left in the working directory, which for the web app is the server's.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    **options
+        ``n_frames``, ``fps``, ``stretch``, ``dpi`` of :func:`write_animation`.
+    """
+    with tempfile.TemporaryDirectory(prefix="tetherlib-animation-") as folder:
+        return write_animation(result, Path(folder) / "animation.gif", **options).read_bytes()

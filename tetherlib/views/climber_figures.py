@@ -153,7 +153,7 @@ def plot_climb(runs: Sequence[SimulationResult], closed: tuple[np.ndarray, np.nd
         axes[1].plot(closed[0], np.degrees(closed[1]), "--", color=run_color(1), lw=1.0, label="rigid closed form")
     axes[1].legend(loc="best")
     axes[2].plot(t, 1e3 * f, color=c, lw=1.0)
-    axes[0].set(ylabel="s (m)", title="Driven climber")
+    axes[0].set(ylabel="s (m from the mother)", title="Driven climber")
     axes[1].set(ylabel="pitch θ (deg)")
     axes[2].set(xlabel="t (s)", ylabel="drive force (mN)")
     return finish(fig)

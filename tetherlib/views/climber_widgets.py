@@ -10,6 +10,8 @@ from functools import lru_cache
 import ipywidgets as W
 
 from ..analysis import climber as cl
+from ..analysis import describe
+from ..analysis.describe import plural
 from ..model.params import MAST, TetherParams
 from ..model.result import SimulationError
 from .climber_figures import plot_climb
@@ -27,9 +29,16 @@ class Transit:
         self.runs, self.closed = runs, closed
 
     def summary(self) -> str:
+        return f"{plural(len(self.runs), 'leg')}\n{self.status_text()}"
+
+    def status_text(self, error: str | None = None) -> str:
+        """How the transit ended, in a reader's words (the explorer's status line)."""
         r = self.runs[-1]
         t = sum(x.t_final for x in self.runs)
-        return f"{len(self.runs)} leg(s)\ntransit ends at the {r.end} after {t:.0f} s"
+        legs = f" ({plural(len(self.runs), 'leg')}: the pause splits the transit)" if len(self.runs) > 1 else ""
+        if error is None and r.end in ("mother", "subsatellite"):
+            return f"the climber docked at the {r.end} {t:.0f} s after it set off{legs}"
+        return f"leg {len(self.runs)}: {describe.status_text(r, error)}"
 
 
 @lru_cache(maxsize=16)
@@ -46,6 +55,24 @@ def _transit(params: TetherParams, speed: float, upward: bool, ramp: float, s_pa
         return (Transit([err.result], (t, theta)) if err.result is not None else None), str(err)
 
 
+def check_transit(length: float, speed: float, upward: bool, ramp: float, s_pause: float, pause: float) -> None:
+    """ValueError, in the words of the explorer's controls, for a transit the drive cannot make:
+    ramps too long for the distance they must fit in, or a pause without ramps."""
+    if pause > 0.0 and ramp == 0.0:
+        raise ValueError("a pause needs ramps (s) > 0: the climber slows down to rest at the pause and "
+                         "speeds up again after it")
+    need = speed * ramp  # the (1 - cos) ramps at both ends of a leg cover V T in all
+    start, end = (length, 0.0) if upward else (0.0, length)
+    legs = [("way to the pause", abs(s_pause - start)), ("way on from the pause", abs(end - s_pause))] \
+        if pause > 0.0 else [("transit", length)]
+    for what, distance in legs:
+        if need > distance:
+            where = ", or move the pause" if pause > 0.0 else ""
+            raise ValueError(f"ramps of {ramp:g} s at {speed:g} m/s need {need:g} m of tether to speed up and "
+                             f"slow down, and the {what} is {distance:g} m: shorten the ramps or slow "
+                             f"down{where}")
+
+
 def climber_explorer(params: TetherParams = MAST, speed: float = 0.2, N: int = 21, ramp: float = 1000.0,
                      run: bool = True) -> Explorer:
     """Sliders for the climber's speed (m/s), ramps (s) and an optional pause (place m, length s),
@@ -54,20 +81,26 @@ def climber_explorer(params: TetherParams = MAST, speed: float = 0.2, N: int = 2
     controls = {
         "speed": W.FloatSlider(value=speed, min=0.05, max=1.0, step=0.05, description="speed (m/s)",
                                style=_STYLE, continuous_update=False),
-        "upward": W.ToggleButtons(options=[("up: subsatellite to mother", True), ("down", False)], value=True,
-                                  description="direction", style=_STYLE),
+        # buttons as wide as their labels (a fixed width cut "up: subsatellite to ...")
+        "upward": W.ToggleButtons(options=[("up: subsatellite to mother", True), ("down: mother to subsatellite", False)],
+                                  value=True, description="direction", layout=W.Layout(width="auto"),
+                                  style={"description_width": "initial", "button_width": "auto"}),
         "ramp": W.FloatSlider(value=ramp, min=0.0, max=2000.0, step=100.0, description="ramps (s)",
                               style=_STYLE, continuous_update=False),
-        "s_pause": W.FloatSlider(value=505.0, min=5.0, max=995.0, step=10.0, description="pause at (m)",
-                                 style=_STYLE, continuous_update=False),
-        "pause": W.FloatSlider(value=0.0, min=0.0, max=6000.0, step=100.0, description="pause (s, 0: none)",
-                               style=_STYLE, continuous_update=False),
+        # wider than the default 300 px: a long description would leave the slider no track
+        "s_pause": W.FloatSlider(value=505.0, min=5.0, max=995.0, step=10.0,
+                                 description="pause at (m from the mother)", style=_STYLE, continuous_update=False,
+                                 layout=W.Layout(width="460px")),
+        "pause": W.FloatSlider(value=0.0, min=0.0, max=6000.0, step=100.0, description="pause length (s, 0: none)",
+                               style=_STYLE, continuous_update=False, layout=W.Layout(width="440px")),
         "N": W.Dropdown(options=sorted(set(N_OPTIONS) | {int(N)}), value=int(N), description="N", style=_STYLE,
                         layout=W.Layout(width="120px")),
     }
 
     def compute(speed, upward, ramp, s_pause, pause, N):
+        check_transit(params.length, float(speed), bool(upward), float(ramp), float(s_pause), float(pause))
         return _transit(params.with_(n_particles=int(N)), float(speed), bool(upward), float(ramp),
                         float(s_pause), float(pause))
 
-    return Explorer(controls, compute, lambda tr: plot_climb(tr.runs, tr.closed), run=run)
+    labels = {"drive_speed": "speed (m/s)", "drive_ramp": "ramps (s)", "stop_at": "the stop", "n_particles": "N"}
+    return Explorer(controls, compute, lambda tr: plot_climb(tr.runs, tr.closed), run=run, field_labels=labels)

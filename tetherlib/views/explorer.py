@@ -22,12 +22,15 @@ from __future__ import annotations
 import base64
 import html
 import io
+import re
 from collections.abc import Callable, Mapping, Sequence
 
 import ipywidgets as W
 import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
+from ..analysis import describe
+from ..model.outputs import plain_message
 from ..model.params import TetherParams
 from ..model.result import SimulationError, SimulationResult
 from ..model.simulate import simulate
@@ -78,12 +81,16 @@ def figure_output(fig: Figure) -> dict:
                      "text/plain": f"<Figure size {w:.0f}x{h:.0f}>"}}
 
 
-def status_html(result: SimulationResult | None, error: str | None) -> str:
-    """The status line: how the run ended, or the whole error message."""
-    if error:
-        tail = " (partial result drawn)" if result is not None else ""
-        return f"<b>failed</b>: {html.escape(error)}{tail}"
-    return html.escape(result.summary().splitlines()[1]) if result is not None else ""
+def status_html(result, error: str | None) -> str:
+    """The status line in a reader's words (``tetherlib.analysis.describe``): how the run ended
+    (a stuck crawler: the joint and why) and its joint crossings, or what went wrong, with no
+    pointer to the API. ``result``: a SimulationResult, or an object with ``status_text(error)``."""
+    if error and result is None:
+        return f"<b>not run</b>: {html.escape(plain_message(error))}"
+    if result is None:
+        return ""
+    text = result.status_text(error) if hasattr(result, "status_text") else describe.status_text(result, error)
+    return f"<b>failed</b>: {html.escape(text)}" if error else html.escape(text)
 
 
 class Explorer(W.VBox):
@@ -100,6 +107,9 @@ class Explorer(W.VBox):
         ``plot(result) -> matplotlib Figure``.
     buttons : sequence of (label, callback)
         More buttons; ``callback(explorer)`` runs on a click.
+    field_labels : mapping str -> str or None
+        Model field names as the reader knows them (the controls' labels), for the messages of
+        invalid settings (``{"drive_ramp": "ramps (s)"}``).
     run : bool
         Draw once at construction (False: wait for the first change or a ``redraw()``).
 
@@ -109,8 +119,9 @@ class Explorer(W.VBox):
     """
 
     def __init__(self, controls: Mapping, compute: Callable, plot: Callable,
-                 buttons: Sequence = (), run: bool = True, **kwargs):
+                 buttons: Sequence = (), run: bool = True, field_labels: Mapping | None = None, **kwargs):
         self.controls = dict(controls)
+        self.field_labels = dict(field_labels or {})
         self.output = W.Output()
         self.status = W.HTML()
         self._compute, self._plot, self._result = compute, plot, None
@@ -126,6 +137,16 @@ class Explorer(W.VBox):
         if run:
             self.redraw()
 
+    def in_words(self, err) -> str:
+        """An invalid setting's message with the model's field names replaced by the labels of
+        the controls that set them (``drive_ramp=2000.0`` -> ``ramps (s) = 2000.0``)."""
+        text = plain_message(err)
+        for field, label in self.field_labels.items():
+            text = re.sub(rf"\b{field}=", f"{label} = ", text)
+            if "_" in field:  # a field name never meant for a reader (a plain word may be one)
+                text = re.sub(rf"\b{field}\b", label, text)
+        return text
+
     def result(self) -> SimulationResult | None:
         """The run currently drawn (None before the first draw or after an invalid setting)."""
         return self._result
@@ -140,7 +161,7 @@ class Explorer(W.VBox):
         try:
             result, error = self._compute(**self.values())
         except ValueError as err:
-            result, error = None, f"invalid setting: {err}"
+            result, error = None, f"invalid setting: {self.in_words(err)}"
         self._result = result
         outputs = ()
         if result is not None:

@@ -7,6 +7,8 @@ option names of ``tetherlib.model.options`` with their choices read from there.
 """
 from __future__ import annotations
 
+import base64
+import html
 from collections.abc import Callable, Sequence
 
 import ipywidgets as W
@@ -16,7 +18,7 @@ from ..model.options import DT_OUT, T_END, choices
 from ..model.params import MAST, TetherParams
 from . import paper_figures as pf
 from . import study_figures as sf
-from .animation import write_animation
+from .animation import animation_bytes, write_animation
 from .explorer import RUNS, Explorer
 
 #: discretisations offered by default (N = 6 is the paper's six-mass model, 101 its main one)
@@ -70,7 +72,8 @@ def s0_n_controls(params: TetherParams, S0: float, N: int, s0_range=(400.0, 800.
         raise ValueError(f"S0={S0!r} is outside s0_range {lo}..{hi} m")
     return {
         "S0": W.FloatSlider(value=S0, min=lo, max=hi, step=step, description="S0 (m)", style=_STYLE,
-                            continuous_update=False, readout_format=".1f"),
+                            continuous_update=False, readout_format=".1f",
+                            tooltip="the crawler's start: its distance along the tether from the mother, m"),
         "N": W.Dropdown(options=sorted(set(int(n) for n in n_options) | {int(N)}), value=int(N),
                         description="N", style=_STYLE, layout=W.Layout(width="120px")),
     }
@@ -86,7 +89,8 @@ def full_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int | None 
                   s0_range=(400.0, 800.0, 5.0), n_options: Sequence[int] = N_OPTIONS,
                   t_end: float = T_END, dt_out: float = DT_OUT, plot="overview",
                   options: Sequence[str] = OPTION_FIELDS,
-                  animation_path: str | None = "../results/explorer.gif", run: bool = True) -> Explorer:
+                  animation_path: str | None = "../results/explorer.gif", run: bool = True,
+                  download_animation: bool = False) -> Explorer:
     """S0, N and the model options (crossing map, lumping, gravity); redraws ``plot``.
 
     Parameters
@@ -110,6 +114,9 @@ def full_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int | None 
         A "write animation" button writes the current run to this ``.gif`` (None: no button).
     run : bool
         Simulate and draw at construction.
+    download_animation : bool
+        Instead, an "animation" button shows the current run's GIF below the figure with a link
+        to download it (built in memory: no file is written; the web app's choice).
 
     Returns
     -------
@@ -124,12 +131,37 @@ def full_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int | None 
         return RUNS.get(params.with_(n_particles=N, **opts), S0, t_end, dt_out)
 
     buttons = []
-    if animation_path is not None:
+    shown = W.VBox()  # the animation offered for download, under the figure
+    if download_animation:
+        buttons.append(("animation", lambda box: offer_animation(box, shown)))
+    elif animation_path is not None:
         def animate(box: Explorer) -> None:
             if box.result() is not None:
                 box.output.append_stdout(f"animation written to {write_animation(box.result(), animation_path)}\n")
         buttons.append(("write animation", animate))
-    return Explorer(controls, compute, draw, buttons=buttons, run=run)
+    box = Explorer(controls, compute, draw, buttons=buttons, run=run)
+    if download_animation:
+        box.children = box.children + (shown,)
+        for w in box.controls.values():  # an animation belongs to the run it was made of
+            w.observe(lambda _change: setattr(shown, "children", ()), names="value")
+    return box
+
+
+def offer_animation(box, shown) -> None:
+    """Show the GIF of ``box``'s current run in ``shown`` with a download link (a data URI)."""
+    r = box.result()
+    if r is None:
+        shown.children = (W.HTML("<i>no run to animate: choose a setting that runs</i>"),)
+        return
+    shown.children = (W.HTML("<i>making the animation (a few seconds)...</i>"),)
+    gif = animation_bytes(r, dpi=90)  # 432 x 504 px: its 9 pt texts legible
+    name = f"tether_N{r.params.n_particles}_S0_{r.S0:g}_{r.params.crossing}.gif"
+    link = (f'<a download="{html.escape(name)}" href="data:image/gif;base64,{base64.b64encode(gif).decode("ascii")}" '
+            f'style="text-decoration: underline">download the animation</a> ({html.escape(name)}, '
+            f"{len(gif) / 1024:.0f} kB)")
+    width, height = int.from_bytes(gif[6:8], "little"), int.from_bytes(gif[8:10], "little")  # GIF header
+    shown.children = (W.HTML(f"Animation of {html.escape(_label(r))}, 0 to {r.t_final:.0f} s: {link}"),
+                      W.Image(value=gif, format="gif", width=str(width), height=str(height)))
 
 
 def s0_n_explorer(plot="stroboscopic", params: TetherParams = MAST, S0: float = 600.0,
