@@ -81,7 +81,8 @@ def test_cli_simulate_reports_the_drive():
     d = json.loads(p.stdout)
     assert d["end"] == "mother" and abs(d["arrival_time"] - 2000.0) < 1e-6
     assert d["params"]["drive"] == "speed" and d["params"]["drive_speed"] == -0.5
-    assert d["drive_work"] != 0.0 and d["max_drive_force"] > 0.0 and d["friction_loss"] is None  # no friction: speed drive
+    assert d["drive_work"] != 0.0 and d["max_drive_force"] > 0.0
+    assert d["friction_loss"] is None  # friction belongs to the force drive
     assert d["energy_drift"] < 1e-8
 
 

@@ -128,6 +128,8 @@ def test_explorer_app_redraws_on_s0_and_n_and_stops_on_ctrl_c(app, page):
 @pytest.mark.parametrize("args, message", [
     (["--port", "70000"], "--port=70000 must be in 0..65535"),
     (["--token", " "], "--token="),
+    (["--cull-interval", "0"], "--cull-interval=0 must be >= 1"),
+    (["--max-kernels", "-1"], "--max-kernels=-1 must be >= 0"),
 ])
 def test_bad_options_get_one_line(args, message):
     run = subprocess.run([sys.executable, "-m", "tetherlib", "app", "--no-browser", *args],

@@ -185,8 +185,8 @@ def run(args) -> int:
         print(f"tetherlib app: error: --token={args.token!r} is blank: give a token or leave it out",
               file=sys.stderr)
         return 2
-    for flag, value, low in (("--cull-idle-timeout", args.cull_idle_timeout, 0), ("--cull-interval", args.cull_interval, 1),
-                             ("--max-kernels", args.max_kernels, 0)):
+    for flag, value, low in (("--cull-idle-timeout", args.cull_idle_timeout, 0),
+                             ("--cull-interval", args.cull_interval, 1), ("--max-kernels", args.max_kernels, 0)):
         if value < low:
             print(f"tetherlib app: error: {flag}={value} must be >= {low}", file=sys.stderr)
             return 2

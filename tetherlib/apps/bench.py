@@ -153,8 +153,8 @@ def _elastic_lines(m: dict, markdown: bool = False) -> list[str]:
             lines.append(f"| {r['N']}| {r['rigid_s']['median'] * 1e6:.3g}| {r['elastic_s']['median'] * 1e6:.3g}| "
                          f"{r['ratio_elastic_over_rigid']:.2f}x |")
         else:
-            lines.append(f"  {r['N']:>5} | {r['rigid_s']['median'] * 1e6:>12.3g} | {r['elastic_s']['median'] * 1e6:>14.3g} | "
-                         f"{r['ratio_elastic_over_rigid']:.2f}x")
+            lines.append(f"  {r['N']:>5} | {r['rigid_s']['median'] * 1e6:>12.3g} | "
+                         f"{r['elastic_s']['median'] * 1e6:>14.3g} | {r['ratio_elastic_over_rigid']:.2f}x")
     lines += ["", "| run | wall s | end | steps | energy drift |", "|---|---:|---|---:|---:|"] if markdown \
         else ["", f"  {'run':<36} | {'wall s':>8} | {'end at t':>22} | {'steps':>10} | energy drift"]
     for name, r in el["runs"].items():
@@ -162,8 +162,9 @@ def _elastic_lines(m: dict, markdown: bool = False) -> list[str]:
             lines.append(f"| {name}| {r['wall_s']['median']:.4g}| {r['end']} at {r['t_final']:.1f} s| {r['steps']}| "
                          f"{r['energy_drift']:.1e} |")
         else:
-            lines.append(f"  {name:<36} | {r['wall_s']['median']:>8.4g} | {r['end'] + ' at ' + format(r['t_final'], '.1f') + ' s':>22} | "
-                         f"{r['steps']:>10} | {r['energy_drift']:.1e}")
+            end = f"{r['end']} at {r['t_final']:.1f} s"
+            lines.append(f"  {name:<36} | {r['wall_s']['median']:>8.4g} | {end:>22} | {r['steps']:>10} | "
+                         f"{r['energy_drift']:.1e}")
     lines += ["", f"| EA (N), N=101 S0=650 to {m['config']['t_ea']:g} s | wall s | steps |", "|---:|---:|---:|"] \
         if markdown else ["", f"  cost against EA, N=101 S0=650 to {m['config']['t_ea']:g} s:",
                           f"  {'EA (N)':>8} | {'wall s':>8} | steps"]

@@ -82,7 +82,8 @@ def climber_explorer(params: TetherParams = MAST, speed: float = 0.2, N: int = 2
         "speed": W.FloatSlider(value=speed, min=0.05, max=1.0, step=0.05, description="speed (m/s)",
                                style=_STYLE, continuous_update=False),
         # buttons as wide as their labels (a fixed width cut "up: subsatellite to ...")
-        "upward": W.ToggleButtons(options=[("up: subsatellite to mother", True), ("down: mother to subsatellite", False)],
+        "upward": W.ToggleButtons(options=[("up: subsatellite to mother", True),
+                                           ("down: mother to subsatellite", False)],
                                   value=True, description="direction", layout=W.Layout(width="auto"),
                                   style={"description_width": "initial", "button_width": "auto"}),
         "ramp": W.FloatSlider(value=ramp, min=0.0, max=2000.0, step=100.0, description="ramps (s)",
