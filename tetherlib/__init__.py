@@ -4,6 +4,8 @@ N particles joined by massless rigid strings in a 400 km orbit, a frictionless c
 along the tether and crossing its joints; the model is described in ``docs/model.md``. Layers,
 each importing only those below it: ``core`` (compiled kernels), ``model`` (parameters, system,
 ``simulate``), ``reference`` (dense oracle, scipy driver), ``analysis``, ``views``, ``apps``.
+At the top level: ``simulate``, ``sweep``, ``load`` (a result saved by ``SimulationResult.save`` or
+``python -m tetherlib simulate --out``), ``TetherParams`` with Table 1 as ``MAST`` and ``MAST_6``.
 """
 import sys as _sys
 
