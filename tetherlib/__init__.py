@@ -4,6 +4,8 @@ N particles joined by massless rigid strings in a 400 km orbit, a frictionless c
 along the tether and crossing its joints; the model is described in ``docs/model.md``. Layers,
 each importing only those below it: ``core`` (compiled kernels), ``model`` (parameters, system,
 ``simulate``), ``reference`` (dense oracle, scipy driver), ``analysis``, ``views``, ``apps``.
+At the top level: ``simulate``, ``sweep``, ``load`` (a result saved by ``SimulationResult.save`` or
+``python -m tetherlib simulate --out``), ``TetherParams`` with Table 1 as ``MAST`` and ``MAST_6``.
 """
 import sys as _sys
 
@@ -20,6 +22,17 @@ except KeyboardInterrupt:
     _sys.stderr.write("tetherlib: interrupted\n")
     raise SystemExit(130) from None
 
+
+
+def load(path, max_bytes: float | None = None) -> "SimulationResult":
+    """Read a result written by ``SimulationResult.save`` or ``simulate --out`` (a ``.npz`` file).
+
+    The same as :meth:`SimulationResult.load`: the file's layout, shapes and metadata are checked
+    before its arrays are loaded; ``max_bytes`` (bytes, default 2 GiB) refuses larger files.
+    """
+    return SimulationResult.load(path, max_bytes=max_bytes)
+
+
 __all__ = ["MAST", "MAST_6", "TetherParams", "SimulationError", "SimulationInterrupted",
-           "SimulationResult", "build_system", "simulate", "sweep"]
+           "SimulationResult", "build_system", "load", "simulate", "sweep"]
 __version__ = "0.2.0"
