@@ -26,10 +26,12 @@ def tether_model(params: TetherParams) -> dict:
     Returns
     -------
     dict
-        ``tether`` (``rigid`` or ``elastic``), ``EA`` (N) and ``zeta`` (None for the rigid
-        tether), ``crossing``, ``gravity``, ``lumping`` and ``n_particles``.
+        ``tether`` (``rigid``, ``elastic`` or ``slack``), ``EA`` (N) and ``zeta`` (None but for the
+        elastic tether), ``restitution`` (None but for the slack tether), ``crossing``, ``gravity``,
+        ``lumping`` and ``n_particles``.
     """
-    return {"tether": params.tether, "EA": params.EA, "zeta": params.zeta, "crossing": params.crossing,
+    return {"tether": params.tether, "EA": params.EA, "zeta": params.zeta, "restitution": params.e,
+            "crossing": params.crossing,
             "gravity": params.gravity, "lumping": params.lumping, "n_particles": params.n_particles}
 
 
@@ -55,8 +57,8 @@ def model_text(params: TetherParams) -> str:
     >>> model_text(TetherParams(tether="elastic"))  # doctest: +SKIP
     'elastic tether (EA = 5e+04 N, zeta = 0.02), N = 101, crossing elastic, gravity exact, lumping paper; free crawler'
     """
-    tether = (f"elastic tether (EA = {params.EA:.3g} N, zeta = {params.zeta:g})" if params.tether == "elastic"
-              else "rigid tether")
+    tether = {"elastic": f"elastic tether (EA = {params.EA:.3g} N, zeta = {params.zeta:g})",
+              "slack": f"slack tether (e = {params.e:g})"}.get(params.tether, "rigid tether")
     return (f"{tether}, N = {params.n_particles}, crossing {params.crossing}, gravity {params.gravity}, "
             f"lumping {params.lumping}; {drive_text(params)}")
 

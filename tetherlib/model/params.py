@@ -227,8 +227,8 @@ class TetherParams:
     # -- derived quantities ------------------------------------------------------------
     @property
     def EA(self) -> float | None:
-        """Axial stiffness of the elastic tether, N (None for the rigid tether)."""
-        if self.tether == "rigid":
+        """Axial stiffness of the elastic tether, N (None for the rigid and slack tethers)."""
+        if self.tether != "elastic":
             return None
         return AXIAL_STIFFNESS if self.axial_stiffness is None else self.axial_stiffness
 
@@ -241,8 +241,8 @@ class TetherParams:
 
     @property
     def zeta(self) -> float | None:
-        """Damping ratio of each string's axial mode (None for the rigid tether)."""
-        if self.tether == "rigid":
+        """Damping ratio of each string's axial mode (None for the rigid and slack tethers)."""
+        if self.tether != "elastic":
             return None
         return DAMPING_RATIO if self.damping_ratio is None else self.damping_ratio
 

@@ -367,23 +367,37 @@ class SimulationResult:
         """A few lines for a person: how the run ended, crossings, invariants, slack."""
         arr = "did not reach an end body" if self.arrival_time is None else (
             f"reached the {self.end} at t = {self.t_final:.1f} s")
+        n = self.n_crossings
         lines = [
-            f"N = {self.params.n_particles}, S0 = {self.S0} m, crossing = {self.params.crossing}, "
-            f"gravity = {self.params.gravity}, lumping = {self.params.lumping}",
-            f"crawler {arr}; {self.n_crossings} joint crossings; run ended at {self.t_final:.1f} s",
+            f"N = {self.params.n_particles}, S0 = {self.S0} m, tether = {self._model_label()}, "
+            f"crossing = {self.params.crossing}, gravity = {self.params.gravity}, lumping = {self.params.lumping}",
+            f"crawler {arr}; {n} joint crossing{'' if n == 1 else 's'}; run ended at {self.t_final:.1f} s",
             f"neutral point {self.neutral_point:.3f} m from the mother",
             f"energy drift {self.energy_drift:.2e} of M n^2 L^2; angular momentum drift "
             f"{self.angular_momentum_drift:.2e} of M n L^2; max constraint residual {self.max_residual:.1e} m",
         ]
         if self.min_tension < 0.0:
             lines.append(f"some string pushed (min tension {self.min_tension:.3e} N): a real tether would go slack")
+        nc = len(self.captures)
+        if self.params.tether == "slack" or nc:
+            slack = (~self.taut.astype(bool)).any(axis=1).mean() if self.taut.size else 0.0
+            lines.append(f"some string slack at {100 * slack:.0f} % of the samples; {nc} capture{'' if nc == 1 else 's'} "
+                         f"at a joint; impacts and captures took {self.impact_loss[-1]:.2e} J")
         return "\n".join(lines)
+
+    def _model_label(self) -> str:
+        p = self.params
+        if p.tether == "elastic":
+            return f"elastic EA={p.EA:g} N"
+        if p.tether == "slack":
+            return f"slack e={p.restitution:g}"
+        return p.tether
 
     def __repr__(self) -> str:
         # short on purpose: the dataclass's own repr prints every array (~60 kB for one run);
         # summary() is the long readable form
         p = self.params
-        model = p.tether if p.tether == "rigid" else f"elastic EA={p.EA:g} N"
+        model = self._model_label()
         drive = "" if p.drive == "none" else f", {p.drive} drive"
         n = self.n_crossings
         return (f"<SimulationResult N={p.n_particles} S0={self.S0} m, {model}, crossing={p.crossing}{drive}: "
