@@ -379,8 +379,8 @@ class SimulationResult:
         if self.min_tension < 0.0:
             lines.append(f"some string pushed (min tension {self.min_tension:.3e} N): a real tether would go slack")
         nc = len(self.captures)
-        if self.params.tether == "slack" or nc:
-            slack = (~self.taut.astype(bool)).any(axis=1).mean() if self.taut.size else 0.0
+        if self.params.tether != "rigid" or nc:
+            slack = self.slack_flags.any(axis=1).mean() if self.t.size else 0.0
             lines.append(f"some string slack at {100 * slack:.0f} % of the samples; {nc} capture{'' if nc == 1 else 's'} "
                          f"at a joint; impacts and captures took {self.impact_loss[-1]:.2e} J")
         return "\n".join(lines)
