@@ -152,9 +152,11 @@ def convergence_table(table: np.ndarray, value: str = "arrival_time") -> np.ndar
         ref = sub[value][-1]
         for r in sub:
             rows.append((lump, r["n_particles"], r["neutral_point"], r[value], r[value] - ref,
-                         r["n_crossings"]))
+                         r["n_crossings"], r["first_slack"], sub["first_slack"][-1]))
+    # first_slack: where the run's chaotic phase begins (NaN: never); finest_first_slack the same
+    # for the largest N, against which minus_finest is taken
     dt = [("lumping", "U12"), ("n_particles", "i8"), ("neutral_point", "f8"), (value, "f8"),
-          ("minus_finest", "f8"), ("n_crossings", "i8")]
+          ("minus_finest", "f8"), ("n_crossings", "i8"), ("first_slack", "f8"), ("finest_first_slack", "f8")]
     return np.array(rows, dtype=dt)
 
 

@@ -43,14 +43,15 @@ PARAM_FIELDS = tuple(f.name for f in fields(TetherParams) if f.init)
 RUN_FIELDS = {"S0": None, "t_end": opt.T_END, "dt_out": 50.0, "rtol": opt.RTOL, "atol": opt.ATOL}
 #: version of the record layout (the keys a record holds and how values are written); bump it
 #: when they change. 3: null, never NaN, for missing numbers; non-finite results named in error
-RECORD_LAYOUT = 4
+RECORD_LAYOUT = 5
 #: default limit on the number of cases of one grid (``max_cases``)
 MAX_CASES = 100_000
 #: (name, numpy dtype) of every column of the result table, case fields first
 OUTPUT_COLUMNS = [
     ("end", "U12"), ("arrival_time", "f8"), ("t_final", "f8"), ("n_crossings", "i8"),
     ("energy_drift", "f8"), ("angular_momentum_drift", "f8"), ("max_residual", "f8"),
-    ("min_tension", "f8"), ("neutral_point", "f8"), ("t_within_100m", "f8"), ("drive_work", "f8"),
+    ("min_tension", "f8"), ("neutral_point", "f8"), ("t_within_100m", "f8"), ("first_slack", "f8"),
+    ("drive_work", "f8"),
     ("max_drive_force", "f8"), ("friction_loss", "f8"), ("dissipated", "f8"), ("wall_time", "f8"),
     ("error", "U200"),
     # not stored in the file: True for a case taken from the file of an earlier run (resumed)
@@ -146,7 +147,7 @@ def run_case(case: dict) -> dict:
     rec["error"] = err[:200]
     rec["neutral_point"] = params.neutral_point
     if res is None:
-        rec.update(end="failed", arrival_time=None, t_final=None, n_crossings=-1, t_within_100m=None,
+        rec.update(end="failed", arrival_time=None, t_final=None, n_crossings=-1, t_within_100m=None, first_slack=None,
                    energy_drift=None, angular_momentum_drift=None, max_residual=None, min_tension=None)
         return rec
     rec.update(end="failed" if err else res.end,
@@ -160,6 +161,8 @@ def run_case(case: dict) -> dict:
     # first time within 100 m of the end body the crawler heads for: well-conditioned where the
     # arrival itself is not (the late phase near an end body is chaotic)
     rec["t_within_100m"] = None
+    # first negative tension (rigid) or first slack string: where the chaotic late phase begins
+    rec["first_slack"] = res.slack()["first_time"]
     if case["S0"] is not None:
         t100 = res.time_within(100.0)
         rec["t_within_100m"] = None if t100 is None else float(t100)

@@ -56,10 +56,21 @@ def merge(pos, vel, J, sys):
     vel[N, 1] += sys.minv[N] * py
     vel[J, 0] -= sys.minv[J] * px
     vel[J, 1] -= sys.minv[J] * py
-    pos[N, 0] = pos[J, 0]
-    pos[N, 1] = pos[J, 1]
     if sys.tether != TETHER_ELASTIC:
+        # the crawler is on the joint to the event's precision (~1e-12 m): the chain's
+        # constraints keep particle J where it is
+        pos[N, 0] = pos[J, 0]
+        pos[N, 1] = pos[J, 1]
         project_velocities(pos, vel, 0, sys)  # -P through the taut strings, as in a crossing
+    else:
+        # on a Verlet step's resolution the crawler may be microns from the joint: both go to
+        # their centre of mass, which keeps momentum and angular momentum exactly (their velocities
+        # are equal now) and the energy to second order; moving the crawler alone onto J would
+        # book m g . delta of orbital energy per capture (4e-5 J for 5 um)
+        w = sys.m[J] / (sys.m[J] + sys.m[N])
+        for c in range(2):
+            pos[J, c] = w * pos[J, c] + (1.0 - w) * pos[N, c]
+            pos[N, c] = pos[J, c]
     sys.minv[J] = 1.0 / (sys.m[J] + sys.m[N])
     sys.capture[0] = J
     vel[N, 0] = vel[J, 0]  # equal to round-off already: now exactly, as the rows are one body's

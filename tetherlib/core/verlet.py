@@ -410,6 +410,8 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
                 n_rhs += 1
         if not math.isfinite(w1):
             _to_hill(Q0, V0, M, n * t, n, Y)
+            if rows > 2 * M:
+                Y[2 * M + drow, dcol] = diss0
             return Segment(FAIL_NOT_FINITE, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
         status = REACHED_T_STOP
         if k > 0:
@@ -426,6 +428,8 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
             elif (sig0 <= 0.0 and sig1 < sig0 - tiny) or (sig0 >= Lc and sig1 > sig0 + tiny):
                 # it began the step on a joint and leaves the string again at once
                 _to_hill(Q0, V0, M, n * t, n, Y)
+                if rows > 2 * M:  # the energy the dampers took so far in this segment
+                    Y[2 * M + drow, dcol] = diss0
                 return Segment(FAIL_ZENO, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
             max_res = max(max_res, residual(Q, k))
             _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0)

@@ -92,8 +92,11 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         partial result.
     """
     eps = perturbation()
+    asked = S0
     if eps and S0 is not None and 0.0 < S0 < params.length:
-        S0 = float(S0) * (1.0 + eps)  # see tetherlib.model.roundoff (a test of printed digits)
+        # see tetherlib.model.roundoff (a test of printed digits); the result reports the S0 asked
+        # for, so that a run rebuilt from it is perturbed once, not twice
+        S0 = float(S0) * (1.0 + eps)
     run = _validate(params, S0, t_end, dt_out, rtol * (1.0 + eps), atol, max_step, proj_tol, max_steps,
                     max_output_bytes, initial)
     wall0 = time.perf_counter()
@@ -120,7 +123,7 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     if params.tether == "slack":
         stepper.stats.update(releases=int(mon[MON_N_RELEASE]), snaps=int(mon[MON_N_SNAP]),
                              pivots=int(mon[MON_N_PIVOT]))
-    result = collect_result(params, run["S0"], sys, (stepper.grid[:n], stepper.out_Y[:n], stepper.grid_k[:n],
+    result = collect_result(params, run["S0"] if not eps or asked is None else float(asked), sys, (stepper.grid[:n], stepper.out_Y[:n], stepper.grid_k[:n],
                                                      stepper.out_mode[:n]),
                             log, stepper.max_residual, stepper.stats, mon)
     if log.end == "interrupted":
