@@ -1,0 +1,65 @@
+"""The crawler captured at a joint: what the capture keeps, and that the balance closes over captures."""
+import numpy as np
+import pytest
+
+import tetherlib as tl
+from tetherlib.core import capture as cap
+from tetherlib.model import invariants as inv
+from tetherlib.model.initial import straight_state
+from tetherlib.model.system import build_system
+
+
+def near_joint_state(params, J, offset, rng):
+    """A straight tether with small random velocities; the crawler ``offset`` m from particle J
+    along the tether (a Verlet step's resolution), moving relative to it."""
+    Y = straight_state(params, 0.5 * params.length)
+    M = params.n_particles + 1
+    N = params.n_particles
+    Y[M:2 * M] += rng.normal(0.0, 1e-2, (M, 2))
+    d = Y[J + 1] - Y[J]
+    Y[N] = Y[J] + offset * d / np.linalg.norm(d)
+    Y[M + N] = Y[M + J] + np.array([0.05, -0.02])
+    return Y
+
+
+@pytest.mark.parametrize("tether", ["elastic", "rigid"])
+def test_a_capture_keeps_momenta_and_books_its_loss(tether):
+    p = tl.TetherParams(n_particles=6, tether=tether)
+    rng = np.random.default_rng(7)
+    J = 3
+    # the elastic tether meets its crawler at a Verlet step's resolution (microns from the joint);
+    # the rigid one at an event's (~1e-12 m)
+    Y = near_joint_state(p, J, 5e-6 if tether == "elastic" else 1e-12, rng)
+    sys = build_system(p)
+    M = sys.m.shape[0]
+    m = sys.m
+    e0 = inv.energy(Y[:2 * M], m, sys.n, sys.mu, sys.R0)
+    h0 = inv.angular_momentum(Y[:2 * M], m, sys.n, sys.R0)
+    p0 = inv.linear_momentum(Y[:2 * M], m, sys.n)
+    if tether == "rigid":
+        from tetherlib.core.rigid import project_velocities
+        project_velocities(Y[:M], Y[M:2 * M], 0, sys)  # a consistent start for the rigid chain
+        e0 = inv.energy(Y[:2 * M], m, sys.n, sys.mu, sys.R0)
+        h0 = inv.angular_momentum(Y[:2 * M], m, sys.n, sys.R0)
+        p0 = inv.linear_momentum(Y[:2 * M], m, sys.n)
+    loss = cap.merge(Y[:M], Y[M:2 * M], J, sys)
+    e1 = inv.energy(Y[:2 * M], m, sys.n, sys.mu, sys.R0)
+    h1 = inv.angular_momentum(Y[:2 * M], m, sys.n, sys.R0)
+    p1 = inv.linear_momentum(Y[:2 * M], m, sys.n)
+    assert sys.capture[0] == J and np.array_equal(Y[M - 1], Y[J]) and np.array_equal(Y[2 * M - 1], Y[M + J])
+    assert loss > 0.0
+    # about the Earth's centre the angular momentum is ~1e10 kg m^2/s: 1e-12 of it is round-off;
+    # moving the crawler alone by 5 um would change it by m_c v_orbit 5e-6 ~ 0.04
+    assert abs(h1 - h0) < 1e-6 and np.all(np.abs(p1 - p0) < 1e-9)
+    assert abs((e0 - e1) - loss) < 1e-9 * max(loss, 1e-12) + 1e-9
+
+
+def test_elastic_balance_closes_over_many_captures():
+    # the 101-mass elastic tether folds at the subsatellite from ~1600 s and holds the crawler
+    # there again and again; every capture's loss and the dampers' work between them are booked
+    p = tl.TetherParams(tether="elastic")
+    r = tl.simulate(p, S0=650.0, t_end=1640.0, dt_out=1.0, progress=False)
+    assert len(r.captures) >= 20, len(r.captures)
+    assert r.energy_drift < 1e-6, r.energy_drift
+    assert r.angular_momentum_drift < 1e-6, r.angular_momentum_drift
+    assert np.all(r.captures["energy_lost"] >= 0.0)
