@@ -26,3 +26,8 @@ def test_ladders():
     assert stable.under(150.0) == "over 100"
     assert stable.at_least(0.85) == stable.at_least(0.83) == "80 % or more"
     assert stable.at_least(0.9) == "90 % or more"
+
+
+def test_a_fixed_limit_gives_one_text_below_it():
+    assert stable.bound(9e-11, 1e-8) == stable.bound(2e-10, 1e-8) == "< 1e-08"
+    assert stable.bound(3e-7, 1e-8) == "3e-07"  # not below: the value itself, for the reader to see

@@ -57,8 +57,11 @@ def model_text(params: TetherParams) -> str:
     >>> model_text(TetherParams(tether="elastic"))  # doctest: +SKIP
     'elastic tether (EA = 5e+04 N, zeta = 0.02), N = 101, crossing elastic, gravity exact, lumping paper; free crawler'
     """
-    tether = {"elastic": f"elastic tether (EA = {params.EA:.3g} N, zeta = {params.zeta:g})",
-              "slack": f"slack tether (e = {params.e:g})"}.get(params.tether, "rigid tether")
+    tether = "rigid tether"
+    if params.tether == "elastic":
+        tether = f"elastic tether (EA = {params.EA:.3g} N, zeta = {params.zeta:g})"
+    elif params.tether == "slack":
+        tether = f"slack tether (e = {params.e:g})"
     return (f"{tether}, N = {params.n_particles}, crossing {params.crossing}, gravity {params.gravity}, "
             f"lumping {params.lumping}; {drive_text(params)}")
 

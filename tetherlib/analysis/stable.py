@@ -15,12 +15,19 @@ import math
 RUNGS = (1e-15, 1e-12, 1e-9, 1e-6, 1e-3, 1.0)
 
 
-def bound(x: float | None) -> str:
-    """The smallest rung of :data:`RUNGS` above |x|, as text (``"< 1e-9"``); ``"0"`` for zero,
-    ``"n/a"`` for None or NaN, the value itself (``"3.2"``) beyond the last rung."""
+def bound(x: float | None, limit: float | None = None) -> str:
+    """|x| as a bound, ``"< 1e-9"``; ``"n/a"`` for None or NaN.
+
+    With ``limit``: ``"< limit"`` whenever |x| < limit, the same text for every value below it,
+    so that the text is as stable as the check it states (choose the limit a factor 10 or more
+    above the values seen); |x| itself (``"3e-07"``) when it is not below the limit. Without:
+    the smallest rung of :data:`RUNGS` above |x| (``"0"`` for zero; a value near a rung can
+    still cross it on another machine, which the round-off check of ``make test`` shows)."""
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "n/a"
     a = abs(float(x))
+    if limit is not None:
+        return f"< {limit:g}" if a < limit else f"{a:.0e}"
     if a == 0.0:
         return "0"
     for r in RUNGS:

@@ -179,7 +179,11 @@ def model_label(case: dict) -> tuple[str, str]:
     and the drive (``""`` for the free crawler, ``speed 0.1 m/s``, ``force 0.01 N mu=0.1``)."""
     full = normalise_case(case)
     p = TetherParams(**{k: full[k] for k in PARAM_FIELDS})
-    tether = {"elastic": f"elastic EA={p.EA:.2g} zeta={p.zeta:g}", "slack": f"slack e={p.e:g}"}.get(p.tether, "rigid")
+    tether = "rigid"
+    if p.tether == "elastic":
+        tether = f"elastic EA={p.EA:.2g} zeta={p.zeta:g}"
+    elif p.tether == "slack":
+        tether = f"slack e={p.e:g}"
     if p.drive == "speed":
         stop = f" stop {p.stop_at:g} m" if p.stop_at is not None else ""
         return tether, f"speed {p.drive_speed:g} m/s ramp {p.drive_ramp:g} s{stop}"
