@@ -25,7 +25,7 @@ except KeyboardInterrupt:
 
 
 def load(path, max_bytes: float | None = None) -> "SimulationResult":
-    """Read a result written by ``SimulationResult.save`` or ``simulate --out`` (a ``.npz`` file).
+    """Read a result written by ``SimulationResult.save`` or ``simulate --out`` (``.npz`` or ``.nc``).
 
     The same as :meth:`SimulationResult.load`: the file's layout, shapes and metadata are checked
     before its arrays are loaded; ``max_bytes`` (bytes, default 2 GiB) refuses larger files.

@@ -214,6 +214,41 @@ def to_table(records: list[dict]) -> np.ndarray:
     return table
 
 
+def _typed(source) -> np.ndarray:
+    """A sweep's table from the table itself, its records, or its ``.jsonl`` file."""
+    if isinstance(source, np.ndarray):
+        return source
+    if isinstance(source, (str, Path)):
+        return to_table(read_records(source))
+    return to_table(list(source))
+
+
+def sweep_frame(source):
+    """A sweep's results as a tidy ``pandas.DataFrame``: one row per case, one column per field.
+
+    Parameters
+    ----------
+    source : numpy structured array, list of dict, str or Path
+        The table :func:`sweep` returns, its records, or the ``.jsonl`` file it wrote.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns of :func:`table_columns` (units in ``frame.attrs["units"]``; missing numbers NaN).
+    """
+    from .tables import to_frame
+
+    return to_frame(_typed(source))
+
+
+def sweep_dataset(source):
+    """A sweep's results as an ``xarray.Dataset`` on dimension ``case`` (``case_id`` a
+    coordinate; ``units`` on every variable where known); ``source`` as for :func:`sweep_frame`."""
+    from .tables import to_dataset
+
+    return to_dataset(_typed(source), dim="case")
+
+
 def sweep(cases, out=None, executor=None, *, max_workers: int = 2,
           progress: bool = True, resume: bool = True, retry_failed: bool = False) -> np.ndarray:
     """Run every case of a grid on an executor and return the table of all of them.

@@ -112,7 +112,8 @@ def _simulate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dt-out", type=float, default=opt.DT_OUT, help=f"output grid spacing, s (default {opt.DT_OUT:g})")
     p.add_argument("--sample-every", type=float, default=500.0, help="spacing of the JSON samples, s (default 500)")
     p.add_argument("--out", default=None,
-                   help="write the full result to this .npz file (folders are created); read it back with "
+                   help="write the full result to this file: netCDF-4 if it ends in .nc (xarray's layout), "
+                        "else .npz (appended if missing); folders are created; read it back with "
                         "tetherlib.load(path)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--no-progress", action="store_true",
@@ -172,7 +173,8 @@ def _check_run(args):
                          f"{params.n_particles}{js} needs {size}, above --max-output-gib="
                          f"{args.max_output_gib:g}; lower --t-end or --particles, raise --dt-out or "
                          "--sample-every, or raise --max-output-gib")
-    out = None if args.out is None else check_output_file(args.out, "--out", ".npz")
+    out = None if args.out is None else check_output_file(
+        args.out, "--out", ".nc" if str(args.out).endswith(".nc") else ".npz")
     return params, dt, limit, out
 
 

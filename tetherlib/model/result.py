@@ -396,28 +396,78 @@ class SimulationResult:
                "taut", "captured", "is_event", "crossings", "events", "captures")
 
     def save(self, path) -> Path:
-        """Write every array and the metadata to a ``.npz`` file (lossless); returns the path.
+        """Write every array and the metadata to a file, losslessly; returns the path written.
 
-        ``.npz`` is appended if missing and missing folders are created; a path that cannot be
-        written (a folder, below a file, empty) raises ``ValueError`` (``tetherlib.model.outputs``).
-        """
-        from .result_file import write
-
-        return write(self, path)
-
-    @classmethod
-    def load(cls, path, max_bytes: float | None = None) -> "SimulationResult":
-        """Read a result written by :meth:`save`, checked before its arrays are loaded.
-
-        Files of older versions, without the arrays added since (``dissipated``, ``drive_work``,
-        ``friction_loss``, ...), read those as zeros. ``max_bytes``: refuse files whose arrays
-        would take more memory, bytes (default ``result_file.MAX_LOAD_BYTES``, 2 GiB).
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A name ending in ``.nc`` writes a netCDF-4 file through h5netcdf (the layout of
+            :meth:`to_xarray`, readable by xarray, netCDF4 and any HDF5 tool); any other name a
+            ``.npz`` file (``.npz`` appended if missing). Missing folders are created.
 
         Raises
         ------
         ValueError
-            Not a result file (a foreign ``.npz``, a ``.npy``), bad metadata, shapes that
-            disagree with the metadata, or arrays larger than ``max_bytes``; the message says which.
+            A path that cannot be written (a folder, below a file, empty), checked before
+            anything is written (``tetherlib.model.outputs.check_output_file``).
+        """
+        import os
+
+        if os.fspath(path).endswith(".nc"):
+            from .result_netcdf import write as write_nc
+
+            return write_nc(self, path)
+        from .result_file import write
+
+        return write(self, path)
+
+    def to_xarray(self):
+        """The result as an ``xarray.Dataset``: what :meth:`save` writes to a ``.nc`` file.
+
+        Returns
+        -------
+        xarray.Dataset
+            Dimensions ``time`` (s), ``body`` (the particles, mother first, then the crawler;
+            coordinate ``body_name``), ``component`` (``X`` radial out, ``Y`` along-track, the
+            Hill frame) and ``string`` (1..N-1); ``position`` (m) and ``velocity`` (m/s) on
+            (time, body, component), every per-sample array on ``time`` (``tension``, N, on
+            (time, string)), the crossings, events and captures as tables on dimensions
+            ``crossing``, ``event`` and ``capture`` (``crossing_t``, ``crossing_joint``, ...).
+            Every variable has ``units``; every model parameter is an attribute
+            (``param_<name>``, with ``param_<name>_units``), and ``tetherlib_meta`` holds the
+            metadata as JSON. See ``tetherlib.model.result_netcdf``.
+        """
+        from .result_netcdf import to_dataset
+
+        return to_dataset(self)
+
+    @classmethod
+    def load(cls, path, max_bytes: float | None = None) -> "SimulationResult":
+        """Read a result written by :meth:`save` (``.npz`` or ``.nc``), checked before its arrays
+        are loaded.
+
+        The kind of file is told by its first bytes, not its name. Both kinds get the same
+        checks: the metadata (parameters, end, times), every array's shape and kind against the
+        shapes the parameters imply, and the memory the arrays would take. Files of older
+        versions, without the arrays added since (``dissipated``, ``drive_work``,
+        ``friction_loss``, ...), read those as zeros.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A ``.npz`` or netCDF-4 ``.nc`` file written by :meth:`save`.
+        max_bytes : float, optional
+            Refuse files whose arrays would take more memory, bytes (default
+            ``result_file.MAX_LOAD_BYTES``, 2 GiB).
+
+        Raises
+        ------
+        FileNotFoundError
+            No such file.
+        ValueError
+            Not a result file (a foreign ``.npz`` or ``.nc``, a ``.npy``), bad metadata, shapes
+            that disagree with the metadata, or arrays larger than ``max_bytes``; the message
+            says which.
         """
         from .result_file import MAX_LOAD_BYTES, read
 

@@ -31,6 +31,8 @@ MAX_LOAD_BYTES = 2 * 2**30
 _META_KEYS = {"params": dict, "S0": (float, int, type(None)), "end": str, "t_final": (float, int),
               "max_residual": (float, int), "stats": dict}
 _MAX_META_CHARS = 1_000_000
+#: first bytes of an HDF5 file (a netCDF-4 file is one)
+HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 
 
 def write(result: SimulationResult, path) -> Path:
@@ -127,11 +129,16 @@ def read(cls: type[SimulationResult], path, max_bytes: float = MAX_LOAD_BYTES) -
         if not p.exists():
             raise FileNotFoundError(f"{where}: no such file")
         raise ValueError(f"{where} is not a file; give a .npz written by SimulationResult.save")
+    with open(p, "rb") as fh:
+        magic = fh.read(8)
+    if magic == HDF5_MAGIC:  # a netCDF-4 (HDF5) file: the same checks on its variables
+        from . import result_netcdf
+
+        return result_netcdf.read(cls, p, max_bytes)
     if not zipfile.is_zipfile(p):
-        with open(p, "rb") as fh:
-            npy = fh.read(6) == b"\x93NUMPY"
-        raise ValueError(f"{where} is {'a .npy file (one array)' if npy else 'not a .npz (zip) archive'}; "
-                         "give a .npz written by SimulationResult.save")
+        npy = magic[:6] == b"\x93NUMPY"
+        raise ValueError(f"{where} is {'a .npy file (one array)' if npy else 'not a .npz (zip) archive or a netCDF-4 file'}; "
+                         "give a .npz or .nc written by SimulationResult.save")
     try:
         zf = zipfile.ZipFile(p)
     except (zipfile.BadZipFile, OSError) as err:
@@ -163,15 +170,24 @@ def read(cls: type[SimulationResult], path, max_bytes: float = MAX_LOAD_BYTES) -
         for a, (shape, dtype, _) in heads.items():
             if a != "meta":
                 _check_array(a, shape, dtype, n, N, where)
-        arrays = {a: _read_member(zf, a, where) if a in members else np.zeros(n) for a in cls._ARRAYS}
+        arrays = {a: _read_member(zf, a, where) for a in cls._ARRAYS if a in members}
+    return finish(cls, arrays, meta, params, n, where)
+
+
+def finish(cls: type[SimulationResult], arrays: dict, meta: dict, params: TetherParams, n: int,
+           where: str) -> SimulationResult:
+    """The result from checked arrays (of a ``.npz`` or a ``.nc``): the arrays an older file
+    lacks filled in, the crossing log in today's layout, the events' table and ``k`` checked."""
+    N = params.n_particles
+    arrays = {a: arrays[a] if a in arrays else np.zeros(n) for a in cls._ARRAYS}
     arrays["crossings"] = _as_crossings(arrays["crossings"])
-    if "taut" not in members:  # an older version: no slack tether, no string modes stored
+    if arrays["taut"].shape != (n, N - 1) or arrays["taut"].dtype != bool:  # no string modes stored
         arrays["taut"] = np.ones((n, 0), dtype=bool)
-    if "captured" not in members:  # an older version: no captures
+    if arrays["captured"].dtype.kind != "i":  # an older version: no captures
         arrays["captured"] = np.full(n, -1, dtype=np.int64)
-    if "captures" not in members:
+    if arrays["captures"].dtype.names is None:
         arrays["captures"] = np.zeros(0, dtype=CAPTURE_DTYPE)
-    if "events" not in members:  # written before events were located (an older version)
+    if arrays["events"].dtype.names is None:  # written before events were located (an older version)
         arrays["events"] = np.zeros(0, dtype=EVENT_DTYPE)
     elif arrays["events"].dtype != EVENT_DTYPE:
         raise ValueError(f"{where}: array 'events' is a table of {arrays['events'].dtype}, not of "
