@@ -31,7 +31,8 @@ from .run_report import json_report, text_report
 EXTERNAL = {
     "app": ("tetherlib.apps.app", "serve the explorer as a web app (Voila) on 127.0.0.1"),
     "bench": ("tetherlib.apps.bench", "measure right-hand-side and whole-run costs"),
-    "reproduce": ("tetherlib.apps.reproduce", "run every notebook headless, write figures and a report"),
+    "docs": ("tetherlib.apps.site", "build the documentation site (Sphinx) from the executed notebooks"),
+    "reproduce": ("tetherlib.apps.reproduce", "run every notebook headless, write figures and the documentation site"),
     "sweep": ("tetherlib.apps.sweep_cli", "run a grid of cases (S0, N, ...) on a process pool or Dask"),
 }
 

@@ -216,14 +216,14 @@ class SimulationResult:
 
     @property
     def energy_drift(self) -> float:
-        """max |balance - balance0| / (M n^2 L^2) (see :attr:`energy_balance`); without dissipation
+        """``max abs(balance - balance0) / (M n^2 L^2)`` (see :attr:`energy_balance`); without dissipation
         or drive, the drift of the energy (the Jacobi integral with gravity='linear')."""
         q = self.energy_balance
         return float(np.max(np.abs(q - q[0])) / self.energy_scale)
 
     @property
     def angular_momentum_drift(self) -> float:
-        """max |H - H0| / (M n L^2) (not an invariant with gravity='linear')."""
+        """``max abs(H - H0) / (M n L^2)`` (not an invariant with gravity='linear')."""
         return float(np.max(np.abs(self.angular_momentum - self.angular_momentum[0]))
                      / self.angular_momentum_scale)
 

@@ -179,7 +179,7 @@ def study_explorer(view: str = "trajectories", n_particles: int = 6, S0: float =
     Parameters
     ----------
     view : {"trajectories", "tension", "crossings", "escape"}
-        Body tracks, the tension map, the crossing log, or |s - s_n| against the cosh law.
+        Body tracks, the tension map, the crossing log, or ``abs(s - s_n)`` against the cosh law.
     n_particles : int
         Initial N.
     S0 : float
