@@ -1,25 +1,33 @@
 # Two commands do everything on a fresh clone:
-#   make reproduce   set up .venv (if missing), run every notebook headless, write results/
+#   make reproduce   set up .venv (if missing), run every notebook headless, write results/ and
+#                    build the documentation site into results/site/
 #   make test        set up .venv (if missing), check the layers (import-linter), run the unit
 #                    tests and nbval over notebooks/
-# and two more:
-#   make test-browser  real-browser tests: JupyterLab, the app and the report in Debian's Chromium
+# and more:
+#   make docs          the documentation site alone (results/site/index.html) from the executed
+#                      notebooks of make reproduce, or the stored ones; executes nothing
+#   make test-browser  real-browser tests: JupyterLab, the app and the site in Debian's Chromium
 #   make app           the explorer as a web app on 127.0.0.1 (APP_ARGS="--port 8866 --no-browser")
+#   make notebooks     re-execute the notebooks in place (their stored outputs)
 PY := .venv/bin/python
 # nbval options and test paths are in pyproject.toml; xdist must keep a notebook on one worker
 PYTEST_ARGS := -n 2 --dist loadfile
 
-.PHONY: reproduce test test-browser app notebooks venv
+.PHONY: reproduce test test-browser app notebooks venv docs
 
 reproduce: $(PY)
 	$(PY) -m tetherlib reproduce --out results/
+
+# Sphinx + myst-nb, warnings as errors, every local link checked (tetherlib/apps/site.py)
+docs: $(PY)
+	$(PY) -m tetherlib docs --out results/site
 
 test: $(PY)
 	.venv/bin/lint-imports
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 # Playwright drives Debian's Chromium (it cannot download a browser of its own here); the tests
-# start JupyterLab and the app on 127.0.0.1 and build a small report (a few minutes in all)
+# start JupyterLab, the app and the built site on 127.0.0.1 (a few minutes in all)
 CHROMIUM := /usr/bin/chromium
 CHROMIUM_LOG := $${TMPDIR:-/tmp}/tetherlib-apt-chromium.log
 test-browser: $(PY)

@@ -27,12 +27,17 @@ myst_dmath_double_inline = True
 myst_heading_anchors = 4
 myst_update_mathjax = False  # the MathJax 3 settings myst would add mean nothing to MathJax 2
 
-# math offline: MathJax 2.7 of jupyter-server-mathjax, copied into _static/mathjax (setup below)
+# math offline: MathJax 2.7 of jupyter-server-mathjax (TeX, AMS, HTML-CSS with the STIX web fonts
+# it ships), copied into _static/mathjax (setup below). HTML-CSS, not Chromium's native MathML
+# (which gives "Math Processing Error" on primes); its blank reference font is a data: URL instead
+# of about:blank, which Chromium refuses with a console error
 mathjax_path = "mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full"
 mathjax2_config = {
     "tex2jax": {"inlineMath": [["\\(", "\\)"]], "displayMath": [["\\[", "\\]"]],
                 "processEscapes": True, "processEnvironments": True},
-    "HTML-CSS": {"availableFonts": ["TeX"], "imageFont": None, "webFont": "TeX"},
+    "MMLorHTML": {"prefer": "HTML"},
+    "HTML-CSS": {"availableFonts": [], "preferredFont": None, "webFont": "STIX-Web", "imageFont": None, "scale": 92,
+                 "styles": {"@font-face": {"font-family": "MathJax_Blank", "src": "url('data:font/woff;base64,')"}}},
     "showMathMenu": False, "messageStyle": "none",
 }
 
@@ -46,15 +51,20 @@ napoleon_numpy_docstring = True
 napoleon_use_ivar = True
 napoleon_use_rtype = False
 
-html_theme = "pydata_sphinx_theme"
+# sphinx-book-theme (on pydata-sphinx-theme): every page of the site in the left sidebar, no
+# launch or repository buttons (nothing that leaves the site)
+html_theme = "sphinx_book_theme"
 html_title = f"tetherlib {release}"
 html_static_path = ["_static"]
+html_favicon = "_static/favicon.svg"
 html_css_files = ["tetherlib.css"]
 html_theme_options = {
-    "navigation_with_keys": False, "show_prev_next": True, "secondary_sidebar_items": ["page-toc"],
-    "footer_start": ["copyright"], "footer_end": [], "icon_links": [], "navbar_end": ["theme-switcher"],
+    "show_navbar_depth": 1, "max_navbar_depth": 2, "show_toc_level": 2, "home_page_in_toc": True,
+    "use_download_button": False, "use_fullscreen_button": False, "use_repository_button": False,
+    "use_source_button": False, "use_edit_page_button": False, "use_issues_button": False,
+    "launch_buttons": {}, "navigation_with_keys": False, "icon_links": [],
 }
-html_sidebars = {"**": ["sidebar-nav-bs"]}
+html_context = {"default_mode": "light"}
 html_show_sourcelink = False
 html_copy_source = False
 

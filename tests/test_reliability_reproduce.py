@@ -97,7 +97,7 @@ def test_out_that_is_a_file_is_refused(folder, tmp_path, capsys):
 def test_a_failing_notebook_reports_exception_and_cell(folder, tmp_path, capsys):
     _notebook(folder / "c_fails.ipynb", "x = 1.0", "y = 2\nraise ValueError(f'x is {x}, not {y}')")
     status = main(["reproduce", "--notebooks", str(folder), "--only", "c_fails", "--out", str(tmp_path / "o"),
-                   "--no-report", "-p", "x", "3"])
+                   "--no-site", "-p", "x", "3"])
     assert status == 1
     out = capsys.readouterr()
     line = next(li for li in (out.out + out.err).splitlines() if "FAILED:" in li)

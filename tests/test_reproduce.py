@@ -1,5 +1,5 @@
 """``python -m tetherlib reproduce``: parameters reach the notebooks that have them, figures are
-collected, a report is written, failures give a non-zero status. Runs on two tiny notebooks."""
+collected, the site is built, failures give a non-zero status. Runs on two tiny notebooks."""
 import json
 
 import nbformat
@@ -72,16 +72,16 @@ def test_run_executes_collects_figures_and_reports(folder, tmp_path):
     assert "S0 = 620.0" in printed  # the -p value reached the notebook
     assert (out / "figures" / "a.png").stat().st_size > 0  # written through fig_dir
     assert (out / "figures" / "b.png").stat().st_size > 0  # copied from the png parameter
-    assert (out / "report" / "index.html").exists()
-    html = (out / "report" / "a_with_fig_dir.html").read_text()
-    assert "fig.savefig" not in html  # code hidden
+    assert (out / "site" / "index.html").exists()  # the site, from the executed notebooks
+    html = (out / "site" / "notebooks" / "a_with_fig_dir.html").read_text()
+    assert "S0 = 620.0" in html  # the executed copy, not the stored notebook
     assert set(json.loads((out / "timings.json").read_text())) == {"a_with_fig_dir.ipynb", "b_png_param.ipynb"}
 
 
 def test_a_failing_notebook_gives_status_1(folder, tmp_path):
     _notebook(folder / "c_fails.ipynb", "x = 1.0", "assert x == 2.0")
     status = main(["reproduce", "--notebooks", str(folder), "--only", "c_fails", "--out",
-                   str(tmp_path / "o"), "--no-report"])
+                   str(tmp_path / "o"), "--no-site"])
     assert status == 1
 
 

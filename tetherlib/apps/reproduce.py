@@ -1,12 +1,12 @@
-"""``python -m tetherlib reproduce``: run every notebook headless, collect figures, write a report.
+"""``python -m tetherlib reproduce``: run every notebook headless, collect figures, build the site.
 
 Every ``notebooks/*.ipynb`` runs in sorted order (notebooks added later are included
 automatically) with papermill, from the notebooks folder as working directory, so that relative
 paths behave as in JupyterLab. ``-p NAME VALUE`` reaches every notebook whose ``parameters`` cell
 defines NAME; a notebook with a ``fig_dir`` parameter writes its figures straight into
 ``OUT/figures``, and any other ``*.png`` path parameter's file is copied there afterwards. The
-executed notebooks go to ``OUT/notebooks`` and an HTML report with the code hidden to
-``OUT/report`` (written by :mod:`tetherlib.apps.report`). ``--inplace`` instead re-executes
+executed notebooks go to ``OUT/notebooks`` and the documentation site, built from them without
+executing them again, to ``OUT/site`` (:mod:`tetherlib.apps.site`). ``--inplace`` instead re-executes
 the notebooks where they are (``make notebooks``), so the stored outputs match the code.
 """
 from __future__ import annotations
@@ -21,8 +21,6 @@ import sys
 import time
 from pathlib import Path
 
-from .report import write_report
-
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 
 
@@ -34,11 +32,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--notebooks", default=str(NOTEBOOKS), help="folder of the notebooks")
     parser.add_argument("--only", action="append", default=[], metavar="NAME",
                         help="run only notebooks whose file name contains NAME (repeatable)")
-    parser.add_argument("--no-report", action="store_true", help="skip the HTML report")
+    parser.add_argument("--no-site", "--no-report", dest="no_site", action="store_true",
+                        help="do not build the documentation site (make docs builds it later)")
     parser.add_argument("--dry-run", action="store_true",
                         help="list the notebooks and the parameters each would get; run nothing")
     parser.add_argument("--inplace", action="store_true",
-                        help="re-execute the notebooks in place (stored outputs), no report")
+                        help="re-execute the notebooks in place (stored outputs), no site")
     parser.add_argument("--timeout", type=float, default=900.0, help="per-cell timeout, s")
 
 
@@ -272,9 +271,18 @@ def run(args) -> int:
     (out / "timings.json").write_text(json.dumps(timings, indent=1))
     for name, secs in timings.items():
         print(f"{name:40s} {secs:6.1f} s{'  FAILED' if name in failed else ''}")
-    if not args.no_report and executed:
-        print("report:", write_report(executed, out / "report", timings))
     print(f"figures: {fig_dir} ({len(list(fig_dir.glob('*.png')))} PNG files)")
+    if not args.no_site and executed:
+        from . import site
+
+        t0 = time.perf_counter()
+        try:
+            index = site.build(out / "site", Path(args.notebooks), nb_dir)
+        except RuntimeError as err:
+            print(f"tetherlib reproduce: the site could not be built: {err}", file=sys.stderr)
+            return 1
+        print(f"site: {index} ({time.perf_counter() - t0:.0f} s; serve it with "
+              f"python -m http.server -d {out / 'site'}, or open the file)")
     if failed:
         print(f"tetherlib reproduce: {len(failed)} notebook(s) failed: {', '.join(failed)}", file=sys.stderr)
         return 1

@@ -147,6 +147,10 @@ def _write_if_changed(path: Path, data: bytes) -> None:
 def readme_page(text: str) -> str:
     """The README as a page of the site: links into ``docs/`` point at the site's pages, links to
     files of the repository become code (the site does not hold them)."""
+    lines = text.splitlines()
+    if lines and lines[0].startswith("# "):  # the site's own title is the landing page's
+        lines[0] = "# Guide: running tetherlib, the notebooks, the results"
+    text = "\n".join(lines) + "\n"
     text = text.replace("](docs/model.md)", "](model.md)")
     return re.sub(r"\[([^\]]+)\]\((?!https?:|#|model\.md)([^)]+)\)", r"\1 (`\2`)", text)
 
@@ -158,7 +162,7 @@ def gallery(pages: list[tuple[str, str, list[str]]], per_page: int = 2) -> str:
     for name, title, images in pages:
         for img in images[:per_page]:
             cells.append(f'<figure><a href="notebooks/{name}.html"><img src="{img}" alt="{html.escape(title)}" '
-                         f'loading="lazy"></a><figcaption><a href="notebooks/{name}.html">'
+                         f'></a><figcaption><a href="notebooks/{name}.html">'
                          f'{html.escape(title)}</a></figcaption></figure>')
     return '<div class="tl-gallery">\n' + "\n".join(cells) + "\n</div>\n"
 
@@ -265,7 +269,8 @@ def build(out: Path, notebooks: Path = NOTEBOOKS, executed: Path | None = None, 
     if status != 0:
         raise RuntimeError(f"sphinx-build failed (status {status}); its warnings are above")
     # the landing page's thumbnails (raw HTML there, so Sphinx does not copy them)
-    shutil.copytree(src / "_figures", out / "_figures", dirs_exist_ok=True)
+    if (src / "_figures").is_dir():
+        shutil.copytree(src / "_figures", out / "_figures", dirs_exist_ok=True)
     bad = broken_links(out)
     if bad:
         raise RuntimeError(f"{len(bad)} broken local link(s) in the site:\n  " + "\n  ".join(bad[:50]))
