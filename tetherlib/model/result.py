@@ -61,14 +61,18 @@ class SimulationResult:
         States in the Hill frame of the reference orbit (X radial out, Y along-track), m, m/s.
     k : ndarray (n,)
         String carrying the crawler (1..N-1; 0 without a crawler).
-    sigma, s : ndarray (n,)
-        Crawler arc length along string k from particle k-1, and from the mother, m.
+    sigma : ndarray (n,)
+        Crawler arc length along string k from particle k-1, m.
+    s : ndarray (n,)
+        Crawler arc length from the mother, m.
     tension : ndarray (n, N-1)
         String tensions, N (negative: the string pushes; a real tether would go slack).
-    energy, angular_momentum : ndarray (n,)
-        Total mechanical energy (kinetic, gravitational and any strain energy, J) and angular
-        momentum about the Earth's centre (kg m^2/s), each relative to the reference orbit's
-        constant (see ``tetherlib.model.invariants``).
+    energy : ndarray (n,)
+        Total mechanical energy (kinetic, gravitational and any strain energy), J, relative to
+        the reference orbit's constant (see ``tetherlib.model.invariants``).
+    angular_momentum : ndarray (n,)
+        Angular momentum about the Earth's centre, kg m^2/s, relative to the reference orbit's
+        constant.
     jacobi : ndarray (n,)
         Jacobi integral of the Hill frame (the invariant for ``gravity="linear"``), J.
     residual : ndarray (n,)
@@ -76,11 +80,13 @@ class SimulationResult:
     strain_energy : ndarray (n,)
         Elastic energy stored in the stretched strings, J (zeros for the rigid tether); it is
         part of ``energy`` and ``jacobi``.
-    dissipated, drive_work, friction_loss : ndarray (n,)
-        Since t = 0, J: energy dissipated inside the tether, work done by the crawler's drive
-        on the system, energy lost to friction between crawler and tether (zeros for a model
-        without them). The energy balance is
-        E - E0 = drive_work - friction_loss - dissipated - impact_loss.
+    dissipated : ndarray (n,)
+        Energy dissipated inside the tether since t = 0, J (zeros for a model without it). The
+        energy balance is E - E0 = drive_work - friction_loss - dissipated - impact_loss.
+    drive_work : ndarray (n,)
+        Work done by the crawler's drive on the system since t = 0, J (zeros without a drive).
+    friction_loss : ndarray (n,)
+        Energy lost to friction between crawler and tether since t = 0, J (zeros without).
     impact_loss : ndarray (n,)
         Since t = 0, J: kinetic energy lost in impacts, at instants: the slack tether's strings
         snapping taut (restitution e < 1) and the crawler's captures at joints (zeros without).
