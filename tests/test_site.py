@@ -93,6 +93,9 @@ def test_notebooks_by_glob_executed_copies_first(tmp_path):
     assert [p.name for p in paths] == ["01_a.ipynb", "02_b.ipynb", "14_new.ipynb"]
     assert paths[1].parent == executed and paths[0].parent == paths[2].parent == stored
     assert site.notebook_sources(stored, tmp_path / "missing")[1].parent == stored
+    import os
+    os.utime(executed / "02_b.ipynb", (1e9, 1e9))  # the stored notebook was edited since: it wins
+    assert site.notebook_sources(stored, executed)[1].parent == stored
 
 
 def test_stage_writes_pages_figures_and_drops_removed_notebooks(tmp_path):

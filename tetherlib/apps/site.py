@@ -4,8 +4,8 @@ The site has a landing page with the figures, the README (its tables) as a guide
 with rendered equations, one page per notebook and an API reference from the docstrings. The
 notebooks are never executed here (``nb_execution_mode = "off"``): each ``notebooks/*.ipynb`` (by
 glob, so a new notebook is a new page) is taken from the executed copies ``make reproduce`` wrote
-(``results/notebooks``) where there is one, else as stored in ``notebooks/`` (its outputs are
-kept current by ``make notebooks``). What a reader should not see is taken out on the way
+(``results/notebooks``) where there is one at least as new as the stored notebook, else as stored
+in ``notebooks/`` (its outputs are kept current by ``make notebooks``). What a reader should not see is taken out on the way
 (:func:`clean_notebook`): widget views (replaced by a hint), progress bars, reprs of returned paths
 and figures, ``{name}`` placeholders (filled from the notebook's parameters); printed text
 tables become HTML tables.
@@ -121,10 +121,14 @@ def clean_notebook(nb: NotebookNode) -> NotebookNode:
 
 
 def notebook_sources(notebooks: Path, executed: Path | None) -> list[Path]:
-    """Every ``notebooks/*.ipynb`` by name, each from ``executed`` if it holds a copy, else as stored."""
+    """Every ``notebooks/*.ipynb`` by name, each from ``executed`` if it holds a copy at least as
+    new as the stored notebook (a notebook edited or re-run in place since is taken as stored)."""
     paths = sorted(p for p in notebooks.glob("*.ipynb") if not p.name.startswith("."))
     if executed is not None and executed.is_dir():
-        paths = [executed / p.name if (executed / p.name).is_file() else p for p in paths]
+        def pick(p: Path) -> Path:
+            copy = executed / p.name
+            return copy if copy.is_file() and copy.stat().st_mtime >= p.stat().st_mtime else p
+        paths = [pick(p) for p in paths]
     return paths
 
 
