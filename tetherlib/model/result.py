@@ -61,14 +61,18 @@ class SimulationResult:
         States in the Hill frame of the reference orbit (X radial out, Y along-track), m, m/s.
     k : ndarray (n,)
         String carrying the crawler (1..N-1; 0 without a crawler).
-    sigma, s : ndarray (n,)
-        Crawler arc length along string k from particle k-1, and from the mother, m.
+    sigma : ndarray (n,)
+        Crawler arc length along string k from particle k-1, m.
+    s : ndarray (n,)
+        Crawler arc length from the mother, m.
     tension : ndarray (n, N-1)
         String tensions, N (negative: the string pushes; a real tether would go slack).
-    energy, angular_momentum : ndarray (n,)
-        Total mechanical energy (kinetic, gravitational and any strain energy, J) and angular
-        momentum about the Earth's centre (kg m^2/s), each relative to the reference orbit's
-        constant (see ``tetherlib.model.invariants``).
+    energy : ndarray (n,)
+        Total mechanical energy (kinetic, gravitational and any strain energy), J, relative to
+        the reference orbit's constant (see ``tetherlib.model.invariants``).
+    angular_momentum : ndarray (n,)
+        Angular momentum about the Earth's centre, kg m^2/s, relative to the reference orbit's
+        constant.
     jacobi : ndarray (n,)
         Jacobi integral of the Hill frame (the invariant for ``gravity="linear"``), J.
     residual : ndarray (n,)
@@ -76,11 +80,13 @@ class SimulationResult:
     strain_energy : ndarray (n,)
         Elastic energy stored in the stretched strings, J (zeros for the rigid tether); it is
         part of ``energy`` and ``jacobi``.
-    dissipated, drive_work, friction_loss : ndarray (n,)
-        Since t = 0, J: energy dissipated inside the tether, work done by the crawler's drive
-        on the system, energy lost to friction between crawler and tether (zeros for a model
-        without them). The energy balance is
-        E - E0 = drive_work - friction_loss - dissipated - impact_loss.
+    dissipated : ndarray (n,)
+        Energy dissipated inside the tether since t = 0, J (zeros for a model without it). The
+        energy balance is E - E0 = drive_work - friction_loss - dissipated - impact_loss.
+    drive_work : ndarray (n,)
+        Work done by the crawler's drive on the system since t = 0, J (zeros without a drive).
+    friction_loss : ndarray (n,)
+        Energy lost to friction between crawler and tether since t = 0, J (zeros without).
     impact_loss : ndarray (n,)
         Since t = 0, J: kinetic energy lost in impacts, at instants: the slack tether's strings
         snapping taut (restitution e < 1) and the crawler's captures at joints (zeros without).
@@ -216,14 +222,14 @@ class SimulationResult:
 
     @property
     def energy_drift(self) -> float:
-        """max |balance - balance0| / (M n^2 L^2) (see :attr:`energy_balance`); without dissipation
+        """``max abs(balance - balance0) / (M n^2 L^2)`` (see :attr:`energy_balance`); without dissipation
         or drive, the drift of the energy (the Jacobi integral with gravity='linear')."""
         q = self.energy_balance
         return float(np.max(np.abs(q - q[0])) / self.energy_scale)
 
     @property
     def angular_momentum_drift(self) -> float:
-        """max |H - H0| / (M n L^2) (not an invariant with gravity='linear')."""
+        """``max abs(H - H0) / (M n L^2)`` (not an invariant with gravity='linear')."""
         return float(np.max(np.abs(self.angular_momentum - self.angular_momentum[0]))
                      / self.angular_momentum_scale)
 
@@ -410,28 +416,78 @@ class SimulationResult:
                "taut", "captured", "is_event", "crossings", "events", "captures")
 
     def save(self, path) -> Path:
-        """Write every array and the metadata to a ``.npz`` file (lossless); returns the path.
+        """Write every array and the metadata to a file, losslessly; returns the path written.
 
-        ``.npz`` is appended if missing and missing folders are created; a path that cannot be
-        written (a folder, below a file, empty) raises ``ValueError`` (``tetherlib.model.outputs``).
-        """
-        from .result_file import write
-
-        return write(self, path)
-
-    @classmethod
-    def load(cls, path, max_bytes: float | None = None) -> "SimulationResult":
-        """Read a result written by :meth:`save`, checked before its arrays are loaded.
-
-        Files of older versions, without the arrays added since (``dissipated``, ``drive_work``,
-        ``friction_loss``, ...), read those as zeros. ``max_bytes``: refuse files whose arrays
-        would take more memory, bytes (default ``result_file.MAX_LOAD_BYTES``, 2 GiB).
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A name ending in ``.nc`` writes a netCDF-4 file through h5netcdf (the layout of
+            :meth:`to_xarray`, readable by xarray, netCDF4 and any HDF5 tool); any other name a
+            ``.npz`` file (``.npz`` appended if missing). Missing folders are created.
 
         Raises
         ------
         ValueError
-            Not a result file (a foreign ``.npz``, a ``.npy``), bad metadata, shapes that
-            disagree with the metadata, or arrays larger than ``max_bytes``; the message says which.
+            A path that cannot be written (a folder, below a file, empty), checked before
+            anything is written (``tetherlib.model.outputs.check_output_file``).
+        """
+        import os
+
+        if os.fspath(path).endswith(".nc"):
+            from .result_netcdf import write as write_nc
+
+            return write_nc(self, path)
+        from .result_file import write
+
+        return write(self, path)
+
+    def to_xarray(self):
+        """The result as an ``xarray.Dataset``: what :meth:`save` writes to a ``.nc`` file.
+
+        Returns
+        -------
+        xarray.Dataset
+            Dimensions ``time`` (s), ``body`` (the particles, mother first, then the crawler;
+            coordinate ``body_name``), ``component`` (``X`` radial out, ``Y`` along-track, the
+            Hill frame) and ``string`` (1..N-1); ``position`` (m) and ``velocity`` (m/s) on
+            (time, body, component), every per-sample array on ``time`` (``tension``, N, on
+            (time, string)), the crossings, events and captures as tables on dimensions
+            ``crossing``, ``event`` and ``capture`` (``crossing_t``, ``crossing_joint``, ...).
+            Every variable has ``units``; every model parameter is an attribute
+            (``param_<name>``, with ``param_<name>_units``), and ``tetherlib_meta`` holds the
+            metadata as JSON. See ``tetherlib.model.result_netcdf``.
+        """
+        from .result_netcdf import to_dataset
+
+        return to_dataset(self)
+
+    @classmethod
+    def load(cls, path, max_bytes: float | None = None) -> "SimulationResult":
+        """Read a result written by :meth:`save` (``.npz`` or ``.nc``), checked before its arrays
+        are loaded.
+
+        The kind of file is told by its first bytes, not its name. Both kinds get the same
+        checks: the metadata (parameters, end, times), every array's shape and kind against the
+        shapes the parameters imply, and the memory the arrays would take. Files of older
+        versions, without the arrays added since (``dissipated``, ``drive_work``,
+        ``friction_loss``, ...), read those as zeros.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A ``.npz`` or netCDF-4 ``.nc`` file written by :meth:`save`.
+        max_bytes : float, optional
+            Refuse files whose arrays would take more memory, bytes (default
+            ``result_file.MAX_LOAD_BYTES``, 2 GiB).
+
+        Raises
+        ------
+        FileNotFoundError
+            No such file.
+        ValueError
+            Not a result file (a foreign ``.npz`` or ``.nc``, a ``.npy``), bad metadata, shapes
+            that disagree with the metadata, or arrays larger than ``max_bytes``; the message
+            says which.
         """
         from .result_file import MAX_LOAD_BYTES, read
 
