@@ -196,3 +196,13 @@ def test_whole_slack_runs_reach_an_end_body_with_the_balance_closed(N, S0):
     assert r.max_residual < 1e-6
     if N == 101:
         assert not r.taut.all(axis=1).all()  # it did go slack on the way
+
+
+def test_a_string_left_on_lc_by_an_impact_does_not_snap_again_at_once():
+    # a twin of the S0 = 650 m run (a start 0.78 um lower): at 1638.63 s string 96 snaps while the
+    # crawler is held at joint 97; a string left on Lc with a round-off positive rate was snapped
+    # again at the same instant, 58000 times, until the step budget ran out
+    p = tl.TetherParams(tether="slack")
+    r = tl.simulate(p, 650.0 + 7.794775825562685e-07, t_end=20000.0, dt_out=10.0, max_steps=60000, progress=False)
+    assert r.end in ("mother", "subsatellite") and r.t_final > 1640.0
+    assert r.stats["snaps"] < 20000 and r.energy_drift < 1e-6

@@ -377,7 +377,8 @@ def _locate_snap(Fd, Y, sys, cand):
             continue
         armed = True  # below Lc: the next passage upward is the snap
         if _excess(Fd, Y, 0.0, j, L2) > tol:
-            if sl.string_rate(Y[:M], Y[M:2 * M], j) > 0.0:  # past Lc and lengthening: at once
+            # past Lc and lengthening (beyond the round-off rate closed_strings allows): at once
+            if sl.string_rate(Y[:M], Y[M:2 * M], j) > 1e-3 * sl.V_REST * sys.Lc:
                 best, jb = 0.0, j
                 break
             armed = False  # on Lc and leaving it (it has just bounced): wait until it is below
