@@ -130,10 +130,13 @@ def slack_summary(result) -> dict:
 def drift_directions(result, fraction: float = 0.5) -> dict:
     """Sign of the along-track (flight direction) displacement x of each body.
 
-    Evaluated at ``fraction`` of the run's duration, in the paper's orbiting frame (m), plus the
+    Evaluated at the output sample nearest ``fraction`` of the run's regular phase (up to its
+    first negative tension or slack string, else its end: what follows is chaotic, and a time
+    taken from it would move with round-off), in the paper's orbiting frame (m), plus the
     crawler's direction of travel along the tether and in z.
     """
-    i = int(np.argmin(np.abs(result.t - fraction * result.t_final)))
+    span = result.slack()["first_time"] or result.t_final
+    i = int(np.argmin(np.abs(result.t - fraction * span)))
     out = {"t": float(result.t[i])}
     for name in ("crawler", "mother", "subsatellite"):
         xz = result.body(name)
