@@ -19,7 +19,6 @@ import hashlib
 import itertools
 import json
 import math
-import sys
 import time
 from dataclasses import fields
 from pathlib import Path
@@ -28,15 +27,14 @@ import numpy as np
 
 from ..model import options as opt
 from ..model.initial import check_s0
-from ..model.outputs import check_output_file, finite_json, plain_message
+from ..model.outputs import finite_json, plain_message
 from ..model.params import TetherParams, _check_positive
 from ..model.result import SimulationError
 from ..model.roundoff import perturbation
 from ..model.simulate import simulate
 from . import sweep_files
 from .sweep_files import SweepFileBusy, SweepFileWarning  # noqa: F401 -- part of this module's API
-from .progress import Progress
-from .sweep_pool import run_on, run_pool
+from .sweep_run import run_records
 
 PARAM_FIELDS = tuple(f.name for f in fields(TetherParams) if f.init)
 #: run fields of a case and their defaults (a sweep keeps a coarser output grid than simulate)
@@ -101,18 +99,19 @@ def normalise_case(case) -> dict:
 _RECORD_SOURCES = ("core", "model")
 
 
-def code_fingerprint() -> str:
+def code_fingerprint(extra: tuple = ()) -> str:
     """12-hex-digit hash of the source that makes a record and of the record layout.
 
     Every ``.py`` file of ``tetherlib.core`` and ``tetherlib.model`` and this module, by
     relative path and content, plus ``RECORD_LAYOUT``: a stored record made by other code or
-    in another layout is not resumed.
+    in another layout is not resumed. ``extra``: more source files (Paths) that shape the
+    record (an ensemble's module).
     """
     # a perturbed run (tetherlib.model.roundoff) is another computation: its records are its own
     h = hashlib.sha1(f"layout {RECORD_LAYOUT}\nroundoff {perturbation()!r}\n".encode())
     pkg = Path(__file__).resolve().parent.parent
     files = sorted(f for d in _RECORD_SOURCES for f in (pkg / d).rglob("*.py"))
-    for f in files + [Path(__file__).resolve()]:
+    for f in files + [Path(__file__).resolve()] + [Path(x).resolve() for x in extra]:
         h.update(str(f.relative_to(pkg)).encode() + b"\0" + f.read_bytes())
     return h.hexdigest()[:12]
 
@@ -129,15 +128,25 @@ def run_case(case: dict) -> dict:
     Numbers that do not apply (no arrival, never within 100 m, no result) are None; a
     non-finite result is None too, and named in ``error``.
     """
+    return record_of(case, lambda params: simulate(params, case["S0"], t_end=case["t_end"], dt_out=case["dt_out"],
+                                                   rtol=case["rtol"], atol=case["atol"]))
+
+
+def record_of(case: dict, runner, code: str | None = None, more=None) -> dict:
+    """The flat record of ``case`` computed by ``runner(params) -> SimulationResult``; never raises.
+
+    ``code``: the fingerprint stored (default :func:`code_fingerprint`); ``more(res) -> dict``:
+    further fields taken from the result (called only when there is one). What ``run_case``
+    stores, for callers that start a run otherwise (``tetherlib.analysis.ensemble``).
+    """
     rec = dict(case)
     rec["case_id"] = case_id(case)
-    rec["code"] = code_fingerprint()
+    rec["code"] = code_fingerprint() if code is None else code
     params = TetherParams(**{k: case[k] for k in PARAM_FIELDS})
     t0 = time.perf_counter()
     res, err = None, ""
     try:
-        res = simulate(params, case["S0"], t_end=case["t_end"], dt_out=case["dt_out"],
-                       rtol=case["rtol"], atol=case["atol"])
+        res = runner(params)
     except SimulationError as exc:
         res, err = exc.result, plain_message(exc)
     except Exception as exc:  # a record, not a crash: the sweep goes on
@@ -160,9 +169,11 @@ def run_case(case: dict) -> dict:
     # first time within 100 m of the end body the crawler heads for: well-conditioned where the
     # arrival itself is not (the late phase near an end body is chaotic)
     rec["t_within_100m"] = None
-    if case["S0"] is not None:
+    if res.S0 is not None:
         t100 = res.time_within(100.0)
         rec["t_within_100m"] = None if t100 is None else float(t100)
+    if more is not None:
+        rec.update(more(res))
     return _finite_record(rec)
 
 
@@ -201,9 +212,10 @@ def read_records(path) -> list[dict]:
     return sweep_files.read_records(path, table_columns())
 
 
-def to_table(records: list[dict]) -> np.ndarray:
-    """Records as a structured numpy array (one row per case; NaN for missing numbers)."""
-    cols = table_columns()
+def to_table(records: list[dict], cols: list | None = None) -> np.ndarray:
+    """Records as a structured numpy array (one row per case; NaN for missing numbers); ``cols``:
+    the (name, dtype) columns (default :func:`table_columns`)."""
+    cols = table_columns() if cols is None else cols
     table = np.zeros(len(records), dtype=cols)
     for i, rec in enumerate(records):
         for name, dt in cols:
@@ -264,42 +276,7 @@ def sweep(cases, out=None, executor=None, *, max_workers: int = 2,
         raise ValueError(f"executor={executor!r} has no submit(); give an Executor, a dask Client, "
                          "'serial' or None")
     norm = [normalise_case(c) for c in cases]
-    ids = [case_id(c) for c in norm]
-    if out is None:
-        return _run(norm, ids, None, executor, max_workers, progress, {})
-    out = check_output_file(out, "out")
-    with sweep_files.WriteLock(out):
-        if not resume and out.exists():
-            out.unlink()
-        done = sweep_files.resumable(out, code_fingerprint(), set(ids), table_columns(), retry_failed,
-                                     report=progress) if resume else {}
-        return _run(norm, ids, out, executor, max_workers, progress, done)
-
-
-def _run(norm, ids, out, executor, max_workers, progress, done) -> np.ndarray:
-    todo = {}
-    for cid, c in zip(ids, norm):
-        if cid not in done:
-            todo.setdefault(cid, c)
-    reused = set(done)
-    bar = Progress(len(set(ids)), len(set(ids)) - len(todo), "sweep") if progress and todo else None
-
-    def keep(rec):
-        done[rec["case_id"]] = rec
-        if out is not None:
-            sweep_files.append_record(out, rec)
-        if bar is not None:
-            bar.update(1)
-
-    try:
-        if todo and executor == "serial":
-            for c in todo.values():
-                keep(run_case(c))
-        elif todo and executor is None:
-            run_pool(run_case, todo, keep, max_workers, failed_record)
-        elif todo:
-            run_on(executor, run_case, todo, keep, failed_record)
-    finally:
-        if bar is not None:
-            bar.close()
-    return to_table([dict(done[cid], reused=cid in reused) for cid in ids])
+    recs = run_records(norm, [case_id(c) for c in norm], out, executor, run=run_case, failed=failed_record,
+                       code=code_fingerprint(), columns=table_columns(), max_workers=max_workers,
+                       progress=progress, resume=resume, retry_failed=retry_failed, label="sweep")
+    return to_table(recs)

@@ -1,0 +1,231 @@
+"""Ensembles of twin runs: one case, started many times with tiny perturbations of its start.
+
+The late phase of every tether model is chaotic (twin runs 1e-9 m apart separate with e-folding
+times of 30-130 s), so a single run's arrival is a sample; an ensemble turns samples into a
+distribution. Member ``i`` of an ensemble of seed ``seed`` draws its perturbation from
+``numpy.random.default_rng([seed, i])``: the same member is the same run whatever the ensemble's
+size, and a larger ensemble only adds members. Perturbations (``kind``), sizes in physical units:
+
+``s0``
+    the crawler starts at S0 + delta, delta uniform in [-perturb, perturb] m;
+``speed``
+    the crawler starts with speed delta along the tether (m/s, > 0 toward the subsatellite),
+    uniform in [-perturb, perturb], the tether at rest;
+``state``
+    every particle is moved along-track (perpendicular to the straight tether) by an offset
+    uniform in [-perturb, perturb] m, each string keeping its length (the radial coordinates
+    follow), the crawler on its chord, the centre of mass kept (``perturbed_state``).
+
+Members run as the cases of a sweep (``tetherlib.analysis.sweep_run``: process pool or dask,
+the resumable ``.jsonl`` file, the code fingerprint, progress); each record is a sweep record
+(``sweeps.record_of``) plus the member's fields (``MEMBER_COLUMNS``). ``summarise`` gives the
+ends, fractions and quantiles (``tetherlib.analysis.ensemble_summary``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import options as opt
+from ..model.initial import check_s0, starting_string, straight_state
+from ..model.params import MAST, TetherParams
+from ..model.simulate import simulate
+from . import sweeps
+from .ensemble_summary import records, summarise  # noqa: F401 -- part of this module's API
+from .sweep_run import run_records
+
+KINDS = ("s0", "speed", "state")
+#: largest perturbation of each kind (unit): beyond it the ensemble is no longer of twin runs
+MAX_PERTURB = {"s0": (10.0, "m"), "speed": (0.1, "m/s"), "state": (1.0, "m")}
+MAX_MEMBERS = 10_000  #: most members of one ensemble
+#: (name, numpy dtype) of the member fields of an ensemble record, after the sweep's columns
+MEMBER_COLUMNS = [("member", "i8"), ("kind", "U8"), ("perturb", "f8"), ("seed", "i8"), ("delta", "f8"),
+                  ("t_first_slack", "f8"), ("n_impacts", "i8"), ("n_captures", "i8"), ("impact_loss", "f8"),
+                  ("steps", "i8")]
+
+
+def columns() -> list[tuple[str, str]]:
+    """(name, numpy dtype) of every column of an ensemble table: the sweep's, then the member's."""
+    return sweeps.table_columns() + MEMBER_COLUMNS
+
+
+def code_fingerprint() -> str:
+    """Fingerprint of the code that makes a member's record (the sweep's, plus this module)."""
+    return sweeps.code_fingerprint(extra=(__file__,))
+
+
+def draws(seed: int, member: int, size: int | None = None) -> np.ndarray | float:
+    """Member ``member``'s uniform draws in [-1, 1] (one, or ``size`` of them), from ``seed``."""
+    rng = np.random.default_rng([seed, member])
+    return float(rng.uniform(-1.0, 1.0)) if size is None else rng.uniform(-1.0, 1.0, size)
+
+
+def check(params: TetherParams, S0, members, perturb, kind, seed) -> tuple[float, int, float, str, int]:
+    """Validated (S0, members, perturb, kind, seed); ValueError naming the bad one, before any run."""
+    if kind not in KINDS:
+        raise ValueError(f"kind={kind!r} is not allowed; choose one of {', '.join(map(repr, KINDS))}")
+    if isinstance(members, bool) or not isinstance(members, (int, np.integer)) or not 1 <= members <= MAX_MEMBERS:
+        raise ValueError(f"members={members!r} must be an integer, 1 <= members <= {MAX_MEMBERS}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed={seed!r} must be an integer >= 0")
+    hi, unit = MAX_PERTURB[kind]
+    if kind == "state":
+        hi = min(hi, 0.01 * params.string_length)
+    try:
+        p = float(perturb)
+    except (TypeError, ValueError):
+        raise ValueError(f"perturb={perturb!r} is not a number; give a size in {unit}") from None
+    if not (math.isfinite(p) and 0.0 <= p <= hi):
+        raise ValueError(f"perturb={perturb!r} is outside the allowed range 0 <= perturb <= {hi:g} {unit} "
+                         f"(kind={kind!r})")
+    if S0 is None:
+        raise ValueError("S0=None: an ensemble perturbs the crawler's start; give S0 in m")
+    S0 = check_s0(params, S0)
+    if kind == "s0" and not (0.0 <= S0 - p and S0 + p <= params.length):
+        raise ValueError(f"perturb={perturb!r} m moves S0={S0:g} m off the tether (0 ... {params.length:g} m)")
+    if kind == "speed" and params.drive == "speed":
+        raise ValueError("kind='speed' with a speed drive: the drive prescribes the crawler's speed; "
+                         "perturb 's0' or 'state' instead")
+    return S0, int(members), p, kind, int(seed)
+
+
+def member_cases(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, perturb: float = 1e-6,
+                 kind: str = "s0", seed: int = 0, t_end: float = opt.T_END, dt_out: float = 50.0,
+                 rtol: float = opt.RTOL, atol: float = opt.ATOL) -> list[dict]:
+    """The normalised case of every member (the base case plus member, kind, perturb, seed, delta)."""
+    if not isinstance(params, TetherParams):
+        raise ValueError(f"params={params!r} is not a TetherParams")
+    S0, members, perturb, kind, seed = check(params, S0, members, perturb, kind, seed)
+    base = sweeps.normalise_case(dict(params.as_dict(), S0=S0, t_end=t_end, dt_out=dt_out, rtol=rtol, atol=atol))
+    out = []
+    for i in range(members):
+        delta = None if kind == "state" else perturb * draws(seed, i)
+        out.append(dict(base, member=i, kind=kind, perturb=perturb, seed=seed, delta=delta))
+    return out
+
+
+def perturbed_state(params: TetherParams, S0: float, offsets: np.ndarray) -> tuple[np.ndarray, int]:
+    """The straight start with particle ``i`` moved along-track by ``offsets[i]`` (m), and the
+    crawler's string.
+
+    Each string keeps its length (the particles' radial coordinates are rebuilt from the mother
+    down), the crawler keeps its fraction of its chord, and the whole is shifted so that its
+    centre of mass stays where the straight start has it. The tether is at rest.
+    """
+    N = params.n_particles
+    Y = straight_state(params, S0)
+    k, _ = starting_string(params, S0, Y)
+    P, c = Y[:N].copy(), Y[N].copy()
+    frac = np.linalg.norm(c - P[k - 1]) / np.linalg.norm(P[k] - P[k - 1])
+    new = P.copy()
+    new[:, 1] = offsets
+    for i in range(1, N):
+        length = np.linalg.norm(P[i] - P[i - 1])
+        dy = offsets[i] - offsets[i - 1]
+        new[i, 0] = new[i - 1, 0] - math.sqrt(length * length - dy * dy)
+    crawler = new[k - 1] + frac * (new[k] - new[k - 1])
+    m = np.append(params.tether_masses, params.m_crawler)
+    shift = (m[:N, None] * (new - P)).sum(0) + m[N] * (crawler - c)
+    shift /= m.sum()
+    Y[:N] = new - shift
+    Y[N] = crawler - shift
+    return Y, int(k)
+
+
+def _start(params: TetherParams, case: dict):
+    """(S0, initial) of a member's simulate call."""
+    S0, kind = case["S0"], case["kind"]
+    if kind == "s0":
+        return S0 + case["delta"], None
+    if kind == "state":
+        offsets = case["perturb"] * draws(case["seed"], case["member"], params.n_particles)
+        return None, perturbed_state(params, S0, offsets)
+    N, v = params.n_particles, case["delta"]
+    Y = straight_state(params, S0)
+    k, joined = starting_string(params, S0, Y)
+    Lc = params.string_length
+    j = round(S0 / Lc)
+    if joined is not None or v == 0.0:
+        return S0, None
+    if abs(S0 - j * Lc) <= 1e-9 * Lc:  # on a joint: start on the string the speed points into
+        k = min(max(j + 1 if v > 0.0 else j, 1), N - 1)
+    direction = (Y[k] - Y[k - 1]) / np.linalg.norm(Y[k] - Y[k - 1])
+    Y[2 * N + 1] = v * direction  # the crawler's velocity row (the particles stay at rest)
+    return None, (Y, int(k))
+
+
+def _member_fields(res) -> dict:
+    slack = res.events["t"][res.events["kind"] == "first_slack"]
+    return {"t_first_slack": float(slack[0]) if slack.size and np.isfinite(slack[0]) else None,
+            "n_impacts": int(res.stats.get("snaps", 0)), "n_captures": int(res.captures.size),
+            "impact_loss": float(res.impact_loss[-1]), "steps": int(res.stats.get("steps", 0))}
+
+
+def run_member(case: dict) -> dict:
+    """Run one member (in a worker) and return its record; never raises."""
+    def runner(params):
+        S0, initial = _start(params, case)
+        return simulate(params, S0, t_end=case["t_end"], dt_out=case["dt_out"], rtol=case["rtol"],
+                        atol=case["atol"], initial=initial)
+    return sweeps.record_of(case, runner, code=code_fingerprint(), more=_member_fields)
+
+
+def failed_member(case: dict, reason: str) -> dict:
+    """The record of a member whose process died."""
+    return dict(sweeps.failed_record(case, reason), code=code_fingerprint())
+
+
+def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, perturb: float = 1e-6,
+             kind: str = "s0", seed: int = 0, *, t_end: float = opt.T_END, dt_out: float = 50.0,
+             rtol: float = opt.RTOL, atol: float = opt.ATOL, out=None, executor=None, max_workers: int = 2,
+             progress: bool = True, resume: bool = True, retry_failed: bool = False) -> np.ndarray:
+    """Run an ensemble of twin runs and return its table (one row per member, ``columns()``).
+
+    Parameters
+    ----------
+    params : TetherParams
+        The system every member shares.
+    S0 : float
+        The crawler's nominal start, m from the mother (the table's ``S0`` column).
+    members : int
+        Number of members, 1 ... ``MAX_MEMBERS``.
+    perturb : float
+        Size of the perturbation, in the unit of ``kind`` (m or m/s; 0 <= perturb <= ``MAX_PERTURB``;
+        ``state``: also <= 1 % of a string's length).
+    kind : {"s0", "speed", "state"}
+        What is perturbed (module docstring); the table's ``delta`` column is each member's S0
+        offset (m) or speed (m/s), null for ``state``.
+    seed : int
+        Seed of the members' draws (>= 0).
+    t_end, dt_out, rtol, atol
+        Of every member's run (s, s, -, m). Event times come from the dense output, not dt_out.
+    out, executor, max_workers, progress, resume, retry_failed
+        As in :func:`tetherlib.analysis.sweeps.sweep`: ``out`` keeps finished members and a rerun
+        resumes from it.
+
+    Returns
+    -------
+    numpy structured array
+        One row per member, in member order; ``summarise(table)`` for the distribution.
+
+    Raises
+    ------
+    ValueError
+        A bad argument (named, with its value and what is allowed), before anything runs.
+    """
+    cases = member_cases(params, S0, members, perturb, kind, seed, t_end, dt_out, rtol, atol)
+    if isinstance(max_workers, bool) or not isinstance(max_workers, int) or max_workers < 1:
+        raise ValueError(f"max_workers={max_workers!r} must be an integer >= 1")
+    if executor is not None and executor != "serial" and not hasattr(executor, "submit"):
+        raise ValueError(f"executor={executor!r} has no submit(); give an Executor, a dask Client, 'serial' or None")
+    ids = [sweeps.case_id(c) for c in cases]
+    recs = run_records(cases, ids, out, executor, run=run_member, failed=failed_member, code=code_fingerprint(),
+                       columns=columns(), max_workers=max_workers, progress=progress, resume=resume,
+                       retry_failed=retry_failed, label="ensemble")
+    return table(recs)
+
+
+def table(recs: list[dict]) -> np.ndarray:
+    """Member records as a structured array (``columns()``; NaN / -1 / "" for missing values)."""
+    return sweeps.to_table(recs, columns())
