@@ -97,6 +97,8 @@ def member_cases(params: TetherParams = MAST, S0: float = 600.0, members: int = 
     if not isinstance(params, TetherParams):
         raise ValueError(f"params={params!r} is not a TetherParams")
     S0, members, perturb, kind, seed = check(params, S0, members, perturb, kind, seed)
+    if params.tether == "slack":  # the table names the e every member ran with
+        params = params.with_(restitution=params.e)
     base = sweeps.normalise_case(dict(params.as_dict(), S0=S0, t_end=t_end, dt_out=dt_out, rtol=rtol, atol=atol))
     out = []
     for i in range(members):

@@ -1,4 +1,4 @@
-"""Command line: ``python -m tetherlib simulate|app|bench|reproduce|sweep ...``.
+"""Command line: ``python -m tetherlib simulate|app|bench|reproduce|sweep|ensemble ...``.
 
 Bad arguments exit with status 2 and one line naming the problem (no traceback), before
 anything runs: ``simulate`` checks the parameters, the memory the output and the JSON samples
@@ -33,6 +33,8 @@ EXTERNAL = {
     "bench": ("tetherlib.apps.bench", "measure right-hand-side and whole-run costs"),
     "reproduce": ("tetherlib.apps.reproduce", "run every notebook headless, write figures and a report"),
     "sweep": ("tetherlib.apps.sweep_cli", "run a grid of cases (S0, N, ...) on a process pool or Dask"),
+    "ensemble": ("tetherlib.apps.ensemble_cli", "twin runs with tiny perturbations of the start: arrival "
+                 "distributions"),
 }
 
 #: TetherParams field -> (flag, help); choices and defaults come from the model
@@ -50,6 +52,7 @@ PARAM_FLAGS = {
     "tether": ("--tether", "tether model"),
     "axial_stiffness": ("--axial-stiffness", "elastic tether: axial stiffness EA, N"),
     "damping_ratio": ("--damping-ratio", "elastic tether: damping ratio of each string's axial mode"),
+    "restitution": ("--restitution", "slack tether: coefficient of restitution e of a string snapping taut, 0 ... 1"),
     "drive_speed": ("--drive-speed", "speed drive: the crawler's speed along the tether, m/s, > 0 toward "
                     "the subsatellite, 0 holds it"),
     "drive_ramp": ("--drive-ramp", "speed drive: duration of the (1 - cos) speed ramps, s"),
@@ -65,6 +68,7 @@ PARAM_FLAGS = {
 UNSET_DEFAULTS = {
     "axial_stiffness": f"default {opt.AXIAL_STIFFNESS:g} with --tether elastic; not for the rigid tether",
     "damping_ratio": f"default {opt.DAMPING_RATIO:g} with --tether elastic; not for the rigid tether",
+    "restitution": f"default {opt.RESTITUTION:g} with --tether slack; only for the slack tether",
     "drive_speed": "default: no speed drive, the paper's free crawler",
     "stop_at": "default: no stop, the crawler drives on to the end body",
     "drive_force": "default: no force drive, the paper's free crawler",
@@ -72,7 +76,7 @@ UNSET_DEFAULTS = {
 
 #: the top-level help's description (plain text: argparse prints it as it is)
 DESCRIPTION = ("tetherlib: a flexible space tether with a crawler mass (Fujii et al.). Sub-commands: "
-               "simulate, app, bench, reproduce, sweep; 'python -m tetherlib COMMAND --help' for each.")
+               "simulate, app, bench, reproduce, sweep, ensemble; 'python -m tetherlib COMMAND --help' for each.")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -175,11 +175,14 @@ def run(args) -> int:
 
 
 def model_label(case: dict) -> tuple[str, str]:
-    """The model of a case in a few words: the tether (``rigid``, ``elastic EA=5e+04 zeta=0.02``)
+    """The model of a case in a few words: the tether (``rigid``, ``slack e=0.94``, ``elastic EA=5e+04 zeta=0.02``)
     and the drive (``""`` for the free crawler, ``speed 0.1 m/s``, ``force 0.01 N mu=0.1``)."""
     full = normalise_case(case)
     p = TetherParams(**{k: full[k] for k in PARAM_FIELDS})
-    tether = "rigid" if p.tether == "rigid" else f"elastic EA={p.EA:.2g} zeta={p.zeta:g}"
+    if p.tether == "elastic":
+        tether = f"elastic EA={p.EA:.2g} zeta={p.zeta:g}"
+    else:
+        tether = "rigid" if p.tether == "rigid" else f"slack e={p.e:g}"
     if p.drive == "speed":
         stop = f" stop {p.stop_at:g} m" if p.stop_at is not None else ""
         return tether, f"speed {p.drive_speed:g} m/s ramp {p.drive_ramp:g} s{stop}"
