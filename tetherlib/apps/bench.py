@@ -33,6 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--markdown", action="store_true", help="print the results as Markdown tables (for the README)")
     parser.add_argument("--from-json", default=None, metavar="PATH",
                         help="do not measure: format the results saved by an earlier --json run")
+    parser.add_argument("--slack-only", action="store_true",
+                        help="measure only the slack tether's rows (rigid beside it, the 64-member ensemble)")
     parser.add_argument("--no-fresh-compile", action="store_true", help="skip the empty-cache compile measurement")
     parser.add_argument("--elastic-big-t", type=float, default=None, metavar="S",
                         help="length of the elastic N=1001 run, s (default: that of the rigid one, 1000 s; "
@@ -42,6 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None = None,
             fresh: bool = True, elastic_big_t: float | None = None) -> dict:
     """Every measurement of the benchmark, as one dict (what ``--json`` prints)."""
+    from .bench_slack import slack_costs
     from .costs import elastic_costs, memory_cost, production_run, rhs_costs, scipy_run, startup_costs
 
     cfg = QUICK if quick else FULL
@@ -76,6 +79,7 @@ def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None
         [abs(a - b) for a, b in zip(prod["crossing_times"][:n_common], dns["crossing_times"][:n_common])],
         default=0.0)
     out["elastic"] = elastic_costs(cfg, reps)
+    out["slack_tether"] = slack_costs(quick, reps)
     out["startup"] = startup_costs(cfg, reps, fresh and not quick)
     out["memory"] = memory_cost(nb, tb)
     out["machine"]["load_avg_end"] = os.getloadavg()
@@ -174,6 +178,11 @@ def _elastic_lines(m: dict, markdown: bool = False) -> list[str]:
     return lines
 
 
+def _slack_lines(m: dict, markdown: bool = False) -> list[str]:
+    from .bench_slack import lines
+    return lines(m["slack_tether"], markdown) if "slack_tether" in m else []
+
+
 def _flag(t: dict, yes: str = "MET", no: str = "NOT MET") -> str:
     return {True: yes, False: no, None: "n/a"}[t["met"]]
 
@@ -212,7 +221,7 @@ def report(m: dict) -> str:
               f"one-time compile (empty NUMBA_CACHE_DIR): {_fmt(st['fresh_compile_s'])} s",
               f"peak memory N={mem['N']} to {mem['t_end']:g} s: {mem['peak_rss_mb']:.0f} MB process peak (ru_maxrss; "
               f"{mem['rss_before_mb']:.0f} MB before the run), {mem['traced_peak_mb']:.1f} MB traced by tracemalloc during it",
-              *_elastic_lines(m), "", "targets:"]
+              *_elastic_lines(m), *_slack_lines(m), "", "targets:"]
     for t in m["targets"]:
         v = t["value"]
         shown = t.get("note") or (f"{v:.4g}" if isinstance(v, float) else str(v))
@@ -243,6 +252,11 @@ def run(args) -> int:
         if args.elastic_big_t is not None and not args.elastic_big_t > 0:
             print(f"tetherlib bench: error: --elastic-big-t={args.elastic_big_t} must be > 0", file=sys.stderr)
             return 2
+        if args.slack_only:
+            from .bench_slack import lines, slack_costs
+            m = {"slack_tether": slack_costs(args.quick, args.reps or (1 if args.quick else 3))}
+            print(json.dumps(m) if args.json else "\n".join(lines(m["slack_tether"], markdown=args.markdown)))
+            return 0
         m = measure(quick=args.quick, reps=args.reps, dense_reps=args.dense_reps,
                     fresh=not args.no_fresh_compile, elastic_big_t=args.elastic_big_t)
     print(json.dumps(m) if args.json else markdown(m) if args.markdown else report(m))
@@ -272,7 +286,8 @@ def markdown(m: dict) -> str:
                 f"{m['ratio_dense_over_production_run']:.0f}x. `import tetherlib` {ms(st['import_s'], 1.0)} s; "
                 f"second process (warm cache) start-up {ms(st['warm_startup_s'], 1.0)} s; one-time compile "
                 f"(empty cache) {ms(st['fresh_compile_s'], 1.0)} s; peak memory N={mem['N']} "
-                f"{mem['peak_rss_mb']:.0f} MB (process ru_maxrss).", *_elastic_lines(m, markdown=True), "",
+                f"{mem['peak_rss_mb']:.0f} MB (process ru_maxrss).", *_elastic_lines(m, markdown=True),
+            *_slack_lines(m, markdown=True), "",
             "| target | measured | met |", "|---|---:|---|"]
     for t in m["targets"]:
         v = t["value"]
