@@ -58,6 +58,14 @@ def test_members_that_do_not_arrive_are_none_and_have_no_arrival_quantiles():
     assert s["ends"]["none"] == 2 and s["arrival"] is None and s["within_100m"] is None
 
 
+def test_a_member_out_of_steps_is_failed_with_its_partial_run():
+    tab = _serial(members=2, max_steps=20)
+    s = summarise(tab)
+    assert s["ends"]["failed"] == 2 and s["stalled"] == 2 and s["arrival"] is None
+    assert np.all(tab["steps"] == 20) and np.all(tab["t_final"] < 4000.0) and np.all(np.isfinite(tab["s_final"]))
+    assert np.all(np.char.find(tab["error"], "max_steps") >= 0)
+
+
 def test_state_perturbation_keeps_every_string_and_the_centre_of_mass():
     rng = np.random.default_rng(3)
     offsets = rng.uniform(-0.5, 0.5, 6)
@@ -119,7 +127,7 @@ def test_pool_gives_the_serial_members(tmp_path):
     ({"members": 0}, "members=0"), ({"members": 10**9}, "members="), ({"members": 2.5}, "members=2.5"),
     ({"perturb": -1e-6}, "perturb=-1e-06"), ({"perturb": float("nan")}, "perturb=nan"),
     ({"perturb": 100.0}, "perturb=100"), ({"kind": "velocity"}, "kind='velocity'"),
-    ({"seed": -1}, "seed=-1"), ({"S0": None}, "S0=None"), ({"perturb": 0.2, "kind": "speed"}, "perturb=0.2"),
+    ({"seed": -1}, "seed=-1"), ({"max_steps": 0}, "max_steps=0"), ({"S0": None}, "S0=None"), ({"perturb": 0.2, "kind": "speed"}, "perturb=0.2"),
 ])
 def test_bad_input_is_refused_before_anything_runs(kw, name, tmp_path):
     args = dict(params=MAST_6, S0=600.0, members=2, perturb=1e-6, kind="s0", out=tmp_path / "x.jsonl")

@@ -39,10 +39,13 @@ KINDS = ("s0", "speed", "state")
 #: largest perturbation of each kind (unit): beyond it the ensemble is no longer of twin runs
 MAX_PERTURB = {"s0": (10.0, "m"), "speed": (0.1, "m/s"), "state": (1.0, "m")}
 MAX_MEMBERS = 10_000  #: most members of one ensemble
+#: default step budget of one member (whole N = 101 runs take 4e3 ... 1e4 steps): a member caught
+#: in an accumulation of impacts that the slack model does not resolve ends ``failed`` with it
+MAX_STEPS = 50_000
 #: (name, numpy dtype) of the member fields of an ensemble record, after the sweep's columns
 MEMBER_COLUMNS = [("member", "i8"), ("kind", "U8"), ("perturb", "f8"), ("seed", "i8"), ("delta", "f8"),
                   ("t_first_slack", "f8"), ("n_impacts", "i8"), ("n_captures", "i8"), ("impact_loss", "f8"),
-                  ("steps", "i8")]
+                  ("steps", "i8"), ("max_steps", "i8"), ("s_final", "f8")]
 
 
 def columns() -> list[tuple[str, str]]:
@@ -92,8 +95,11 @@ def check(params: TetherParams, S0, members, perturb, kind, seed) -> tuple[float
 
 def member_cases(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, perturb: float = 1e-6,
                  kind: str = "s0", seed: int = 0, t_end: float = opt.T_END, dt_out: float = 50.0,
-                 rtol: float = opt.RTOL, atol: float = opt.ATOL) -> list[dict]:
-    """The normalised case of every member (the base case plus member, kind, perturb, seed, delta)."""
+                 rtol: float = opt.RTOL, atol: float = opt.ATOL, max_steps: int = MAX_STEPS) -> list[dict]:
+    """The normalised case of every member (the base case plus member, kind, perturb, seed, delta,
+    max_steps)."""
+    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+        raise ValueError(f"max_steps={max_steps!r} must be an integer >= 1")
     if not isinstance(params, TetherParams):
         raise ValueError(f"params={params!r} is not a TetherParams")
     S0, members, perturb, kind, seed = check(params, S0, members, perturb, kind, seed)
@@ -103,7 +109,7 @@ def member_cases(params: TetherParams = MAST, S0: float = 600.0, members: int = 
     out = []
     for i in range(members):
         delta = None if kind == "state" else perturb * draws(seed, i)
-        out.append(dict(base, member=i, kind=kind, perturb=perturb, seed=seed, delta=delta))
+        out.append(dict(base, member=i, kind=kind, perturb=perturb, seed=seed, delta=delta, max_steps=int(max_steps)))
     return out
 
 
@@ -161,7 +167,8 @@ def _member_fields(res) -> dict:
     slack = res.events["t"][res.events["kind"] == "first_slack"]
     return {"t_first_slack": float(slack[0]) if slack.size and np.isfinite(slack[0]) else None,
             "n_impacts": int(res.stats.get("snaps", 0)), "n_captures": int(res.captures.size),
-            "impact_loss": float(res.impact_loss[-1]), "steps": int(res.stats.get("steps", 0))}
+            "impact_loss": float(res.impact_loss[-1]), "steps": int(res.stats.get("steps", 0)),
+            "s_final": float(res.s[-1])}
 
 
 def run_member(case: dict) -> dict:
@@ -169,7 +176,7 @@ def run_member(case: dict) -> dict:
     def runner(params):
         S0, initial = _start(params, case)
         return simulate(params, S0, t_end=case["t_end"], dt_out=case["dt_out"], rtol=case["rtol"],
-                        atol=case["atol"], initial=initial)
+                        atol=case["atol"], initial=initial, max_steps=case["max_steps"])
     return sweeps.record_of(case, runner, code=code_fingerprint(), more=_member_fields)
 
 
@@ -180,8 +187,9 @@ def failed_member(case: dict, reason: str) -> dict:
 
 def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, perturb: float = 1e-6,
              kind: str = "s0", seed: int = 0, *, t_end: float = opt.T_END, dt_out: float = 50.0,
-             rtol: float = opt.RTOL, atol: float = opt.ATOL, out=None, executor=None, max_workers: int = 2,
-             progress: bool = True, resume: bool = True, retry_failed: bool = False) -> np.ndarray:
+             rtol: float = opt.RTOL, atol: float = opt.ATOL, max_steps: int = MAX_STEPS, out=None, executor=None,
+             max_workers: int = 2, progress: bool = True, resume: bool = True,
+             retry_failed: bool = False) -> np.ndarray:
     """Run an ensemble of twin runs and return its table (one row per member, ``columns()``).
 
     Parameters
@@ -202,6 +210,9 @@ def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, 
         Seed of the members' draws (>= 0).
     t_end, dt_out, rtol, atol
         Of every member's run (s, s, -, m). Event times come from the dense output, not dt_out.
+    max_steps : int
+        Step budget of every member (``MAX_STEPS``); a member that uses it up is ``failed``, its
+        partial run's fields kept (``t_final``, ``s_final``, ``n_impacts``).
     out, executor, max_workers, progress, resume, retry_failed
         As in :func:`tetherlib.analysis.sweeps.sweep`: ``out`` keeps finished members and a rerun
         resumes from it.
@@ -216,7 +227,7 @@ def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, 
     ValueError
         A bad argument (named, with its value and what is allowed), before anything runs.
     """
-    cases = member_cases(params, S0, members, perturb, kind, seed, t_end, dt_out, rtol, atol)
+    cases = member_cases(params, S0, members, perturb, kind, seed, t_end, dt_out, rtol, atol, max_steps)
     if isinstance(max_workers, bool) or not isinstance(max_workers, int) or max_workers < 1:
         raise ValueError(f"max_workers={max_workers!r} must be an integer >= 1")
     if executor is not None and executor != "serial" and not hasattr(executor, "submit"):

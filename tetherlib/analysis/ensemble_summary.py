@@ -50,6 +50,7 @@ def summarise(table: np.ndarray) -> dict:
     -------
     dict
         ``members``; ``ends`` (count of each of ``ENDS``) and ``fractions`` (of the members);
+        ``stalled`` (how many of the failed used up their step budget, ``max_steps``);
         ``arrival`` (quantiles of the arrival time over the members that reached an end body, s,
         or None) and ``arrival_by_end`` (the same per end body); ``within_100m`` (quantiles, and
         min, max and spread, s, of the first time within 100 m of the end body headed for);
@@ -62,6 +63,7 @@ def summarise(table: np.ndarray) -> dict:
         raise ValueError("an empty ensemble table has no distribution")
     ends = [member_end(e, err) for e, err in zip(table["end"], table["error"])]
     counts = {e: ends.count(e) for e in ENDS}
+    stalled = int(sum(1 for e, err in zip(ends, table["error"]) if e == "failed" and "max_steps" in err))
     arrived = np.isin(ends, END_BODIES)
     t = np.where(arrived, table["arrival_time"], math.nan)
     by_end = {b: quantiles(np.where(np.array(ends) == b, t, math.nan)) for b in END_BODIES}
@@ -73,7 +75,7 @@ def summarise(table: np.ndarray) -> dict:
     return {
         "members": n, "S0": float(table["S0"][0]), "kind": str(table["kind"][0]),
         "perturb": float(table["perturb"][0]), "seed": int(table["seed"][0]),
-        "ends": counts, "fractions": {e: counts[e] / n for e in ENDS},
+        "ends": counts, "stalled": stalled, "fractions": {e: counts[e] / n for e in ENDS},
         "arrival": quantiles(t), "arrival_by_end": by_end, "within_100m": within,
         "first_slack": quantiles(table["t_first_slack"]),
         "impacts": float(np.median(impacts)) if impacts.size else None,
@@ -101,7 +103,8 @@ def text(summary: dict, digits: int = 0) -> str:
         return "none" if d is None else " / ".join(f"{d[q]:.{digits}f}" for q in QUANTILES)
     lines = [f"{summary['members']} members, S0 = {summary['S0']:g} m, {summary['kind']} perturbed by "
              f"{summary['perturb']:g} (seed {summary['seed']})",
-             "ends: " + ", ".join(f"{e} {summary['ends'][e]} ({100 * summary['fractions'][e]:.0f} %)" for e in ENDS),
+             "ends: " + ", ".join(f"{e} {summary['ends'][e]} ({100 * summary['fractions'][e]:.0f} %)" for e in ENDS)
+             + (f"; {summary['stalled']} failed on their step budget" if summary["stalled"] else ""),
              f"arrival quantiles {'/'.join(map(str, QUANTILES))} % (s): {qs(summary['arrival'])}",
              f"first within 100 m quantiles (s): {qs(summary['within_100m'])}"]
     w = summary["within_100m"]

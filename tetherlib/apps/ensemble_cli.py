@@ -28,7 +28,7 @@ from .sweep_cli import CONNECT_TIMEOUT, _client
 
 #: ensemble() argument -> flag, for messages
 _FLAGS = {"members": "--members", "perturb": "--perturb", "kind": "--kind", "seed": "--seed",
-          "out": "--out", "t_end": "--t-end", "dt_out": "--dt-out", "rtol": "--rtol"}
+          "out": "--out", "max_steps": "--max-steps", "t_end": "--t-end", "dt_out": "--dt-out", "rtol": "--rtol"}
 
 
 def add_arguments(parser) -> None:
@@ -47,6 +47,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--dt-out", type=float, default=50.0, help="output spacing, s (default 50; event times "
                         "come from the dense output)")
     parser.add_argument("--rtol", type=float, default=opt.RTOL, help=f"integrator tolerance (default {opt.RTOL:g})")
+    parser.add_argument("--max-steps", type=int, default=ens.MAX_STEPS,
+                        help=f"step budget of every member; a member that uses it up is failed (default {ens.MAX_STEPS})")
     parser.add_argument("--out", default=None, help="JSON-lines file the members are written to as they finish, "
                         "and resumed from when it exists (default: none)")
     parser.add_argument("--workers", type=int, default=2, help="processes of the local pool (default 2)")
@@ -73,13 +75,14 @@ def run(args) -> int:
                 raise ValueError(f"--workers={args.workers} must be >= 1")
             params = TetherParams(**{name: getattr(args, name) for name in PARAM_FLAGS})
             ens.member_cases(params, args.s0, args.members, args.perturb, args.kind, args.seed,
-                             args.t_end, args.dt_out, args.rtol)  # every check, before anything runs
+                             args.t_end, args.dt_out, args.rtol, max_steps=args.max_steps)  # every check, before anything runs
             if args.out is not None:
                 check_output_file(args.out, "--out")
             client = _client(args)
             try:
                 table = ens.ensemble(params, args.s0, args.members, args.perturb, args.kind, args.seed,
-                                     t_end=args.t_end, dt_out=args.dt_out, rtol=args.rtol, out=args.out,
+                                     t_end=args.t_end, dt_out=args.dt_out, rtol=args.rtol,
+                                     max_steps=args.max_steps, out=args.out,
                                      executor=client, max_workers=args.workers, progress=not args.no_progress,
                                      resume=not args.fresh)
             finally:
