@@ -32,10 +32,12 @@ from tetherlib.analysis import elastic as el  # noqa: E402
 from tetherlib.analysis import closed_forms as st  # noqa: E402
 from tetherlib.analysis.sweeps import sweep  # noqa: E402
 from tetherlib.views import climber_figures as cf  # noqa: E402
-from tetherlib.views import elastic_figures, paper_figures, study_figures  # noqa: E402
+from tetherlib.analysis import ensemble as ens  # noqa: E402
+from tetherlib.analysis.ensemble_summary import summarise  # noqa: E402
+from tetherlib.views import elastic_figures, late_phase_figures, paper_figures, study_figures  # noqa: E402
 
 #: the modules of the public figure functions (each returns a Figure)
-FIGURE_MODULES = (paper_figures, study_figures, elastic_figures, cf)
+FIGURE_MODULES = (paper_figures, study_figures, elastic_figures, cf, late_phase_figures)
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +69,13 @@ def kinds(runs):
     transit = climbs[(True, 0.5)]
     legs, start = cs.transit_legs(tl.MAST.with_(n_particles=2), 0.5)
     t_c, th_c, _ = cl.legs_closed_form(legs, start)
+    members = {f"slack, S0 = {s0:g} m": ens.ensemble(tl.MAST_6.with_(tether="slack"), s0, 3, 1.0, t_end=4000.0,
+                                                     executor="serial", progress=False) for s0 in (600.0, 650.0)}
+    by_e = [(e, summarise(ens.ensemble(tl.MAST_6.with_(tether="slack", restitution=e), 650.0, 2, 1.0, t_end=4000.0,
+                                       executor="serial", progress=False))) for e in (0.5, 1.0)]
     return {
+        "arrival_cdfs": lambda: tv.plot_arrival_cdfs(members),
+        "quantiles_vs": lambda: tv.plot_quantiles_vs({"N = 6": by_e}, "restitution e"),
         "pitch_histories": lambda: cf.plot_pitch_histories({"V = 0.5 m/s": transit["runs"]},
                                                            {"V = 0.5 m/s": (t_c, th_c)}),
         "libration_vs_speed": lambda: cf.plot_libration_vs_speed(

@@ -8,7 +8,7 @@
 - the studies' figures: ``plot_*`` (:mod:`.study_figures`);
 - the elastic tether's figures (:mod:`.elastic_figures`) and explorer :func:`elastic_explorer`;
 - the driven crawler's figures (:mod:`.climber_figures`) and explorer :func:`climber_explorer`;
-- the late phase's figures and explorer (:mod:`.late_phase`): :func:`plot_arrival_cdfs`,
+- the late phase's figures and explorer (:mod:`.late_phase_figures`, :mod:`.late_phase_widgets`): :func:`plot_arrival_cdfs`,
   :func:`plot_quantiles_vs`, :func:`late_phase_explorer`;
 - explorers: :func:`s0_n_explorer`, :func:`full_explorer`, :func:`study_explorer`
   (:mod:`.widgets`), built on :class:`Explorer` (:mod:`.explorer`);
@@ -21,7 +21,8 @@ from .climber_widgets import climber_explorer
 from .elastic_widgets import elastic_explorer
 from .animation import write_animation
 from .explorer import HINT, RUNS, Explorer, hint_only
-from .late_phase import late_phase_explorer, plot_arrival_cdfs, plot_quantiles_vs
+from .late_phase_figures import plot_arrival_cdfs, plot_quantiles_vs
+from .late_phase_widgets import late_phase_explorer
 from .frames import snapshot_indices, time_marks, x_stretch
 from .paper_figures import arc_length, compare_trajectories, overview, stroboscopic, trajectories
 from .study_figures import (plot_convergence, plot_crossing_maps, plot_escape, plot_invariant_drifts,
