@@ -221,12 +221,12 @@ def report(m: dict) -> str:
               f"one-time compile (empty NUMBA_CACHE_DIR): {_fmt(st['fresh_compile_s'])} s",
               f"peak memory N={mem['N']} to {mem['t_end']:g} s: {mem['peak_rss_mb']:.0f} MB process peak (ru_maxrss; "
               f"{mem['rss_before_mb']:.0f} MB before the run), {mem['traced_peak_mb']:.1f} MB traced by tracemalloc during it",
-              *_elastic_lines(m), *_slack_lines(m), "", "targets:"]
+              *_elastic_lines(m), "", "targets:"]
     for t in m["targets"]:
         v = t["value"]
         shown = t.get("note") or (f"{v:.4g}" if isinstance(v, float) else str(v))
         lines.append(f"  {_flag(t):<8} {t['target']}: {shown}")
-    return "\n".join(lines)
+    return "\n".join(lines + _slack_lines(m))
 
 
 def run(args) -> int:
