@@ -101,7 +101,7 @@ def test_explorer_app_redraws_on_s0_and_n_and_stops_on_ctrl_c(app, page):
     assert sorted(p.name for p in app["cwd"].iterdir()) == ["app.log"], list(app["cwd"].iterdir())
 
     # the tabs beyond the paper: each simulates when first opened and shows its own figure
-    for title, name in (("slack tether", "app_elastic"), ("driven climber", "app_climber")):
+    for title, name in (("elastic tether", "app_elastic"), ("slack tether", "app_slack"), ("driven climber", "app_climber")):
         page.get_by_role("tab", name=title).click()
         panel = page.locator(".widget-tab-contents > .widget-vbox:visible, .lm-TabPanel-stackedPanel > .widget-vbox:visible").first
         img = panel.locator(".widget-output img")

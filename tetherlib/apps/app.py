@@ -51,7 +51,7 @@ MAX_KERNELS = 0
 
 
 #: the app's tabs: title and the explorer it shows (the first one is built and run at start)
-TABS = ("the paper's model", "slack tether", "driven climber")
+TABS = ("the paper's model", "elastic tether", "slack tether", "driven climber")
 
 
 def explorer(**options):
@@ -60,7 +60,9 @@ def explorer(**options):
     The first tab is the paper's model: S0, N, crossing, lumping and gravity over the overview
     (:func:`tetherlib.views.full_explorer`). The second the elastic, tension-only tether: S0, N, EA
     and zeta (:func:`tetherlib.views.elastic_explorer`, few particles: an elastic run needs steps of
-    ~1e-3 s). The third a speed-driven climber's transit: speed, direction, ramps, a pause and N,
+    ~1e-3 s). The third the slack tether, inextensible strings that snap taut with restitution e:
+    S0, N and e (:func:`tetherlib.views.late_phase_explorer`). The fourth a speed-driven climber's
+    transit: speed, direction, ramps, a pause and N,
     with the rigid closed form (:func:`tetherlib.views.climber_explorer`). A tab simulates when it is
     first opened, so the app starts as fast as the first one alone.
 
@@ -77,11 +79,12 @@ def explorer(**options):
     # imported here: the CLI that starts the server never needs the widgets or matplotlib
     import ipywidgets as W
 
-    from ..views import climber_explorer, elastic_explorer, full_explorer
+    from ..views import climber_explorer, elastic_explorer, full_explorer, late_phase_explorer
 
     options.setdefault("download_animation", True)
     options.setdefault("animation_path", None)
-    boxes = [full_explorer(**options), elastic_explorer(run=False), climber_explorer(run=False)]
+    boxes = [full_explorer(**options), elastic_explorer(run=False), late_phase_explorer(run=False),
+             climber_explorer(run=False)]
     for box in boxes[1:]:
         box.status.value = "<i>opens with a first run when this tab is selected</i>"
     tabs = W.Tab(children=boxes)
