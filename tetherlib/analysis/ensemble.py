@@ -39,9 +39,10 @@ KINDS = ("s0", "speed", "state")
 #: largest perturbation of each kind (unit): beyond it the ensemble is no longer of twin runs
 MAX_PERTURB = {"s0": (10.0, "m"), "speed": (0.1, "m/s"), "state": (1.0, "m")}
 MAX_MEMBERS = 10_000  #: most members of one ensemble
-#: default step budget of one member (whole N = 101 runs take 4e3 ... 1e4 steps): a member caught
-#: in an accumulation of impacts that the slack model does not resolve ends ``failed`` with it
-MAX_STEPS = 50_000
+#: default step budget of one member: whole N = 101 slack runs took 4e3 ... 4.6e4 steps (64-member
+#: ensembles of S0 = 600 and 650 m); a member that runs out of it ends ``failed`` and is counted,
+#: so that no single member can hold an ensemble for hours
+MAX_STEPS = 200_000
 #: (name, numpy dtype) of the member fields of an ensemble record, after the sweep's columns
 MEMBER_COLUMNS = [("member", "i8"), ("kind", "U8"), ("perturb", "f8"), ("seed", "i8"), ("delta", "f8"),
                   ("t_first_slack", "f8"), ("n_impacts", "i8"), ("n_captures", "i8"), ("impact_loss", "f8"),
