@@ -10,6 +10,7 @@ import subprocess
 import sys
 import termios
 
+import numpy as np
 import pytest
 
 import tetherlib as tl
@@ -23,8 +24,9 @@ def _run(capsys, argv):
 
 
 @pytest.fixture(scope="module")
-def stuck_run():
-    """The plastic map leaves the crawler stuck at joint 97 near the subsatellite (t ~ 1605 s)."""
+def held_run():
+    """The plastic map leaves the crawler no speed past joint 97 near the subsatellite (t ~ 1605 s):
+    it is held there by the fold, let go, and reaches the subsatellite."""
     return tl.simulate(tl.MAST.with_(crossing="plastic"), 650.0)
 
 
@@ -46,16 +48,19 @@ def test_text_names_the_drive(capsys):
     assert "drive: work" in out
 
 
-def test_a_stuck_crawler_gives_joint_and_reason_in_text_and_json(capsys, stuck_run):
-    detail = stuck_run.stats["stuck"]
+def test_a_held_crawler_gives_joint_and_reason_in_text_and_json(capsys, held_run):
+    first = held_run.captures[0]
+    assert held_run.end == "subsatellite" and first["joint"] == 97
     argv = ["simulate", "--s0", "650", "--crossing", "plastic"]
     status, out, _ = _run(capsys, argv)
     assert status == 0
-    end = next(line for line in out.splitlines() if line.startswith("end: "))
-    assert f"stuck at joint {detail['joint']}" in end and detail["reason"] in end, end
+    line = next(line for line in out.splitlines() if line.startswith("captures: "))
+    assert "joint 97" in line and first["reason"] in line and "J" in line, line
     status, out, _ = _run(capsys, argv + ["--json"])
     d = json.loads(out)
-    assert d["end"] == "stuck" and d["stuck"] == detail
+    assert d["end"] == "subsatellite" and d["stuck"] is None
+    assert len(d["captures"]) == len(held_run.captures) and d["captures"][0]["joint"] == 97
+    assert d["captures"][0]["reason"] == first["reason"] and d["impact_loss"] > 0.0
 
 
 def test_keys_that_do_not_apply_are_null(capsys):
@@ -65,8 +70,8 @@ def test_keys_that_do_not_apply_are_null(capsys):
     forced = json.loads(_run(capsys, base + ["--drive-force", "0.001", "--friction", "0.1"])[1])
     assert set(rigid) == set(elastic) == set(forced)  # one schema; what does not apply is null
     assert elastic["first_negative_tension"] is None and rigid["first_slack"] is None
-    assert rigid["model"] == {"tether": "rigid", "EA": None, "zeta": None, "crossing": "elastic", "gravity": "exact",
-                              "lumping": "paper", "n_particles": 6, "drive": "none"}
+    assert rigid["model"] == {"tether": "rigid", "EA": None, "zeta": None, "restitution": None, "crossing": "elastic",
+                              "gravity": "exact", "lumping": "paper", "n_particles": 6, "drive": "none"}
     assert elastic["model"]["EA"] == tl.model.options.AXIAL_STIFFNESS and elastic["model"]["zeta"] == 0.02
     for d in (rigid, elastic):  # no drive: no drive work, force or friction
         assert d["drive_work"] is None and d["max_drive_force"] is None and d["friction_loss"] is None
@@ -136,13 +141,13 @@ def test_help_texts():
     assert "--no-progress no progress on stderr (cases done and time left" in sweep and "default None" not in sweep
 
 
-def test_short_repr_and_load(tmp_path, stuck_run):
-    text = repr(stuck_run)
+def test_short_repr_and_load(tmp_path, held_run):
+    text = repr(held_run)
     assert len(text) < 200 and text.count("\n") <= 1, text
-    assert "N=101" in text and "'stuck'" in text and f"{stuck_run.n_crossings} crossings" in text
-    assert str(stuck_run) == text  # print(result) is the short form too; summary() is the long one
-    path = stuck_run.save(tmp_path / "r.npz")
+    assert "N=101" in text and "'subsatellite'" in text and f"{held_run.n_crossings} crossings" in text
+    assert str(held_run) == text  # print(result) is the short form too; summary() is the long one
+    path = held_run.save(tmp_path / "r.npz")
     back = tl.load(path)
-    assert repr(back) == text and back.stats["stuck"] == stuck_run.stats["stuck"]
+    assert repr(back) == text and np.array_equal(back.captures, held_run.captures)
     with pytest.raises(ValueError, match="max_bytes|larger|memory"):
         tl.load(path, max_bytes=10)

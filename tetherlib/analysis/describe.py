@@ -124,8 +124,24 @@ def status_text(result: SimulationResult | None, error: str | None = None) -> st
     if result is None:
         return error or ""
     line = ending_text(result, error)
+    caps = captures_text(result)
+    if caps:
+        line += f"; {caps}"
     if error is None:
         line += f"; {plural(result.n_crossings, 'joint crossing')}"
     else:
         line += " (what was computed up to then is drawn)"
     return line
+
+
+def captures_text(result: SimulationResult) -> str:
+    """The crawler's captures at joints in a few words (``""`` if none): how many, the first's
+    joint, time and reason."""
+    caps = result.captures
+    if len(caps) == 0:
+        return ""
+    c = caps[0]
+    more = f" (first at joint {c['joint']}, t = {c['t']:.1f} s: {c['reason']})" if len(caps) > 1 else (
+        f" at joint {c['joint']}, t = {c['t']:.1f} s: {c['reason']}")
+    held = "held" if len(caps) == 1 else "held " + plural(len(caps), "time")
+    return f"{held} by a fold of the tether{more}"

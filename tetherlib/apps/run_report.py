@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ..analysis.describe import drive_model, end_detail, ending_text, model_text, tether_model
+from ..analysis.describe import captures_text, drive_model, end_detail, ending_text, model_text, tether_model
 from ..model.outputs import dumps_finite
 from ..model.result import SimulationResult
 
@@ -53,13 +53,18 @@ def quantities(res: SimulationResult) -> dict:
         # where and why the crawler is stuck at a joint (``stats["stuck"]``: joint, string,
         # bend_deg, reason), else null
         "stuck": end_detail(res) if res.end == "stuck" else None,
+        # the free crawler held at joints it could not pass (time s, joint, duration s, energy
+        # lost J, reason), and the energy impacts and captures took (J)
+        "captures": [{"t": float(c["t"]), "joint": int(c["joint"]), "duration": float(c["duration"]),
+                      "energy_lost": float(c["energy_lost"]), "reason": str(c["reason"])} for c in res.captures],
+        "impact_loss": float(res.impact_loss[-1]) if res.impact_loss.size else 0.0,
         "neutral_point": res.neutral_point,
         "energy_drift": res.energy_drift, "angular_momentum_drift": res.angular_momentum_drift,
         "max_constraint_residual": res.max_residual, "min_tension": res.min_tension,
         # well-conditioned companions of the arrival time (see README: slack and buckling); a
         # rigid string may push (negative tension), an elastic one goes slack instead
         "first_negative_tension": slack["first_time"] if p.tether == "rigid" else None,
-        "first_slack": slack["first_time"] if p.tether == "elastic" else None,
+        "first_slack": slack["first_time"] if p.tether != "rigid" else None,
         "first_within_100m": res.time_within(100.0) if res.S0 is not None else None,
         # the crawler's drive: work done (J), largest force (N), friction loss (J)
         "drive_work": float(res.drive_work[-1]) if driven else None,
@@ -94,6 +99,9 @@ def text_report(res: SimulationResult, d: dict, wall: float, error: str | None) 
              f"start: {start} (neutral point {res.neutral_point:.3f} m)",
              f"end: {ending_text(res, error)}",
              f"joints crossed: {res.n_crossings}"]
+    caps = captures_text(res)
+    if caps:
+        lines.append(f"captures: {caps}; impacts and captures took {d['impact_loss']:.3g} J")
     if res.S0 is not None:
         lines.append(f"first within 100 m of the {res.heading}: {_time(d['first_within_100m'])}")
     if p.tether == "rigid":
