@@ -206,3 +206,13 @@ def test_a_string_left_on_lc_by_an_impact_does_not_snap_again_at_once():
     r = tl.simulate(p, 650.0 + 7.794775825562685e-07, t_end=20000.0, dt_out=10.0, max_steps=60000, progress=False)
     assert r.end in ("mother", "subsatellite") and r.t_final > 1640.0
     assert r.stats["snaps"] < 20000 and r.energy_drift < 1e-6
+
+
+def test_samples_after_events_show_settled_tensions(monkeypatch):
+    # the S0 = 600 m run moved by a relative 1e-12 crosses a joint at 5254.2 s with string 8 taut;
+    # the crossing's jump loads it into compression, and the sample kept right after the crossing
+    # showed -1.8e-5 N before the next segment settled it slack
+    monkeypatch.setenv("TETHERLIB_ROUNDOFF", "1e-12")
+    r = tl.simulate(tl.TetherParams(tether="slack"), 600.0, max_steps=100000, progress=False)
+    assert r.end == "mother" and r.min_tension >= 0.0
+    assert np.all(r.tension[~r.taut] == 0.0)

@@ -496,6 +496,14 @@ def _settle_start(t, Y, k, sys, mon, closed, acc):
     return True
 
 
+def settle_state(t, Y, k, sys, mon, closed, acc):
+    """The slack tether's state at time t (s) made consistent in place (snaps of separating strings
+    at Lc, then which closed strings pull), booked in the monitor ``mon``: what a segment does at
+    its start, for the driver's samples taken right after an event. Returns False if the
+    complementarity problem found no solution."""
+    return _settle_start(t, Y, k, sys, mon, closed, acc)
+
+
 @njit(cache=True)
 def _switch(t, Y, k, sys, mon, closed, acc, kind, j):
     """Apply the slack tether's event of ``kind`` on string j at time t (s) to the state Y in

@@ -21,7 +21,8 @@ from ..core import monitor as cm
 from ..core.crossing import STUCK, cross_joint
 from ..core.dynamics import crawler_sigma, diagnose, drive_forces
 from ..core.geometry import bend_angle, joint_geometry
-from ..core.system import ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRICTION, DRIVE_NONE, DRIVE_SPEED, GRAV_LINEAR, System
+from ..core.system import (ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRICTION, DRIVE_NONE, DRIVE_SPEED, GRAV_LINEAR,
+                           TETHER_SLACK, System)
 from . import drive as md
 from . import invariants as inv
 from . import options as opt
@@ -63,8 +64,12 @@ class RunLog:
     mode: list = field(default_factory=list)
     #: the run's mode now, a row as ``tetherlib.core.monitor.write_mode`` writes (None: [0.0])
     mode_of: Callable[[], np.ndarray] | None = None
+    #: called with (t, Y, k) before a sample is kept (the slack tether's modes settled)
+    settle: Callable[[float, np.ndarray, int], None] | None = None
 
     def sample(self, t: float, Y: np.ndarray, k: int) -> None:
+        if self.settle is not None:
+            self.settle(t, Y, k)
         self.t.append(t)
         self.Y.append(Y.copy())
         self.k.append(k)
@@ -123,6 +128,17 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
             cm.write_mode(mon, sys, row)
             return row
         log.mode_of = mode_now
+        if sys.tether == TETHER_SLACK:
+            held = []  # the capture, once it exists: a captured crawler is on no string
+
+            def settle(t_s: float, Ys: np.ndarray, k_s: int) -> None:
+                # a sample taken right after an event (a crossing, a capture) is settled first, so
+                # that its string modes and tensions are those the next segment starts from: a
+                # taut string left in compression by the event's jump goes slack before it is shown
+                M = sys.minv.shape[0]
+                k_run = 0 if held and held[0].active else k_s
+                ci.settle_state(float(t_s), Ys, k_run, sys, mon, np.zeros(max(M - 2, 1)), np.zeros((M, 2)))
+            log.settle = settle
     log.sample(0.0, Y, k)
     t = 0.0
     Y = Y.copy()
@@ -131,6 +147,8 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
         return log
     stop = _DriveStop(sys)
     capture = _Captures(sys, log, mon)
+    if log.settle is not None:
+        held.append(capture)
     while True:
         k_run = 0 if capture.active else k  # a captured crawler is on no string
         out = integrate(t, Y, k_run, stop.next_break(t, t_end))
