@@ -73,15 +73,16 @@ def test_explorer_app_redraws_on_s0_and_n_and_stops_on_ctrl_c(app, page):
     screenshot(page, "app_changed")
     assert external(page.context.requests, {app["port"]}) == []
 
-    # crawlers stopped at a joint: the joint and the reason, in the reader's words
-    select_option(page, "crossing", "paper")  # N = 21: the printed map folds the tether
+    # crawlers held at a joint by a fold: how often, the joint and the reason, in the reader's words
+    select_option(page, "crossing", "paper")  # N = 21: the printed map folds the tether (and blows up)
     status = status_text(page)
-    assert re.search(r"stuck at joint \d+ at t = [\d.]+ s .*: it re-crosses the joint at once", status), status
+    assert re.search(r"held (\d+ times )?by a fold of the tether \(?(first )?at joint \d+, t = [\d.]+ s: it ", status), status
     screenshot(page, "app_paper_map")
     select_option(page, "crossing", "plastic")
     select_n(page, 101)
     status = status_text(page)
-    assert re.search(r"stuck at joint \d+ at t = [\d.]+ s .*: the plastic map leaves it moving", status), status
+    assert re.search(r"reached the (mother|subsatellite) at t = [\d.]+ s; held (\d+ times )?by a fold of the tether.*"
+                     r"the plastic map leaves it no speed past the joint", status), status
     assert re.search(r"; \d+ joint crossings?$", status) and not re.search(r"\b1 joint crossings", status), status
     assert not re.search(r"\.result|exception|partial result", status), status
 
