@@ -24,19 +24,12 @@ from numba import njit
 from .crossing import contact_matrix
 from .dynamics import rhs
 from .rigid import project_velocities
+from .slack import kinetic
 from .system import TETHER_ELASTIC
 
 #: ``Segment`` status: a captured crawler goes onto string J+1 / back onto string J
 FREE_FORWARD = 3
 FREE_BACKWARD = 4
-
-
-@njit(cache=True)
-def kinetic(vel, m):
-    s = 0.0
-    for i in range(vel.shape[0]):
-        s += m[i] * (vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
-    return 0.5 * s
 
 
 @njit(cache=True)
