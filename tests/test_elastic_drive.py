@@ -27,6 +27,17 @@ def test_climber_arrives_at_length_over_speed():
     assert np.all(r.tension >= 0.0)
 
 
+
+@pytest.mark.parametrize("S0, V", [(1000.0, -0.3), (0.0, 0.3)])
+def test_a_climber_started_at_rest_on_an_end_body_leaves_it(S0, V):
+    # a ramp from rest: the crawler's material coordinate sits on the end to round-off (it read
+    # Lc - 1e-14 on the subsatellite's side) and must not count as having arrived there at once
+    p = tl.MAST.with_(n_particles=11, tether="elastic", drive_speed=V, drive_ramp=1000.0)
+    r = tl.simulate(p, S0, t_end=200.0, dt_out=20.0)
+    assert r.end == "t_end"
+    moved = abs(r.s[-1] - S0)
+    assert moved == pytest.approx(abs(V) * (200.0 - 1000.0 / np.pi * np.sin(np.pi * 200.0 / 1000.0)) / 2, rel=1e-6)
+
 def test_force_drive_with_friction_on_the_elastic_tether():
     p = tl.MAST_6.with_(tether="elastic", drive_force=0.01, friction=0.1, friction_viscous=0.01)
     r = tl.simulate(p, 500.0, t_end=3000.0, rtol=1e-10, atol=1e-8)

@@ -156,3 +156,19 @@ def test_cli_summary_and_refusal(capsys, tmp_path):
     assert err.startswith("tetherlib ensemble: error: --members: members=0") and "\n" not in err
     assert main(argv + ["--out", "/proc/no/such/e.jsonl"]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_a_stored_ensemble_is_read_as_run_and_says_which_code_made_it(tmp_path):
+    out = tmp_path / "e.jsonl"
+    t = _serial(members=3, t_end=100.0, out=out)
+    lines = out.read_text().splitlines()
+    out.write_text("\n".join(reversed(lines)) + "\n")  # file order is not member order
+    table, info = ens.stored(out)
+    assert list(table["member"]) == [0, 1, 2] and np.array_equal(table["s_final"], t["s_final"])
+    assert info["members"] == 3 and info["current"] and info["codes"] == [ens.code_fingerprint()]
+    # records of other code are still read, and said to be other code's
+    out.write_text(out.read_text().replace(ens.code_fingerprint(), "0123456789ab", 1))
+    table, info = ens.stored(out)
+    assert len(table) == 3 and not info["current"] and "0123456789ab" in info["codes"]
+    with pytest.raises(FileNotFoundError, match="missing.jsonl"):
+        ens.stored(tmp_path / "missing.jsonl")

@@ -216,3 +216,10 @@ def test_samples_after_events_show_settled_tensions(monkeypatch):
     r = tl.simulate(tl.TetherParams(tether="slack"), 600.0, max_steps=100000, progress=False)
     assert r.end == "mother" and r.min_tension >= 0.0
     assert np.all(r.tension[~r.taut] == 0.0)
+
+
+@pytest.mark.parametrize("e, shown", [(None, "slack e=0.94"), (0.5, "slack e=0.5")])
+def test_summary_and_repr_name_the_restitution_in_use(e, shown):
+    # the default restitution is None in the params (resolved to 0.94): the text must show the value used
+    r = tl.simulate(tl.MAST_6.with_(tether="slack", restitution=e), 600.0, t_end=20.0, progress=False)
+    assert shown in r.summary() and shown in repr(r)

@@ -24,6 +24,7 @@ ends, fractions and quantiles (``tetherlib.analysis.ensemble_summary``).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -33,6 +34,7 @@ from ..model.params import MAST, TetherParams
 from ..model.simulate import simulate
 from . import sweeps
 from .ensemble_summary import records, summarise  # noqa: F401 -- part of this module's API
+from .sweep_files import read_records
 from .sweep_run import run_records
 
 KINDS = ("s0", "speed", "state")
@@ -243,3 +245,29 @@ def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, 
 def table(recs: list[dict]) -> np.ndarray:
     """Member records as a structured array (``columns()``; NaN / -1 / "" for missing values)."""
     return sweeps.to_table(recs, columns())
+
+
+def stored(path) -> tuple[np.ndarray, dict]:
+    """An ensemble's table as its ``.jsonl`` file holds it, whatever code made it.
+
+    For ensembles too slow to recompute where they are read (a notebook): the file is written by
+    :func:`ensemble` or ``python -m tetherlib ensemble --out PATH``, and the same command with the
+    same file resumes or, for records of other code, recomputes it.
+
+    Returns
+    -------
+    (table, info)
+        The members' table in member order (``columns()``) and a dict: ``members`` (rows),
+        ``codes`` (the code fingerprints of the records, sorted) and ``current`` (True when every
+        record was made by this code, :func:`code_fingerprint`).
+
+    Raises
+    ------
+    FileNotFoundError
+        No file at ``path``.
+    """
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"path={str(path)!r}: no stored ensemble there")
+    recs = sorted(read_records(path, columns()), key=lambda r: (r.get("member") is None, r.get("member")))
+    codes = sorted({str(r["code"]) for r in recs})
+    return table(recs), {"members": len(recs), "codes": codes, "current": codes == [code_fingerprint()]}

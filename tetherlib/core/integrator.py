@@ -230,21 +230,26 @@ def _find_event(Fd, Y, k, N, Lc, sig0, rows, sys):
 
     Returns (status, x): REACHED_T_STOP if it stays on the string, EVENT_FORWARD/BACKWARD with
     the located x in [0, 1], or FAIL_ZENO when it leaves again at once after a crossing.
-    A step that begins exactly on an end (just crossed, or started on a joint) and is still
-    there to round-off (ROUND_OFF * Lc) at a scanned instant has not arrived there again.
+    A step that begins on an end (just crossed, or started on a joint or an end body; to
+    ROUND_OFF * Lc) and is still there to round-off at a scanned instant has not arrived there again.
     """
     tiny = ROUND_OFF * Lc
     xa, sa = 0.0, sig0
+    # the end the step began on, to round-off (just crossed, or started on a joint or an end body:
+    # the elastic material coordinate of a crawler started on the subsatellite reads Lc - 1e-14),
+    # or -1: while the scan stays within round-off of it the crawler has not arrived there again
+    start_end = Lc if abs(sig0 - Lc) <= tiny else (0.0 if abs(sig0) <= tiny else -1.0)
+    on_end = start_end >= 0.0
     for i in range(1, N_SCAN + 1):
         xb = i / N_SCAN
         sb = _dense_sigma(Fd, Y, xb, k, N, rows, sys)
-        if sb >= Lc or sb <= 0.0:
-            target = Lc if sb >= Lc else 0.0
-            status = EVENT_FORWARD if sb >= Lc else EVENT_BACKWARD
-            if sa == target and abs(sb - target) <= tiny:
+        if on_end:
+            if abs(sb - start_end) <= tiny:
                 continue
-            if sa == target:
-                # the step began on this very end (just crossed): find an instant inside first
+            on_end = False
+            if (sb > Lc) if start_end == Lc else (sb < 0.0):
+                # beyond the end it began on by more than round-off: find an instant inside first
+                status = EVENT_FORWARD if start_end == Lc else EVENT_BACKWARD
                 xi = xb
                 found = False
                 for _ in range(60):
@@ -256,7 +261,10 @@ def _find_event(Fd, Y, k, N, Lc, sig0, rows, sys):
                     xb, sb = xi, si
                 if not found:
                     return FAIL_ZENO, 0.0
-                xa, sa = xi, si
+                return status, _locate(Fd, Y, k, N, start_end, xi, xb, si - start_end, sb - start_end, rows, sys)
+        if sb >= Lc or sb <= 0.0:
+            target = Lc if sb >= Lc else 0.0
+            status = EVENT_FORWARD if sb >= Lc else EVENT_BACKWARD
             return status, _locate(Fd, Y, k, N, target, xa, xb, sa - target, sb - target, rows, sys)
         xa, sa = xb, sb
     return REACHED_T_STOP, 1.0

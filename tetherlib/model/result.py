@@ -396,7 +396,7 @@ class SimulationResult:
         if p.tether == "elastic":
             return f"elastic EA={p.EA:g} N"
         if p.tether == "slack":
-            return f"slack e={p.restitution:g}"
+            return f"slack e={p.e:g}"
         return p.tether
 
     def __repr__(self) -> str:
