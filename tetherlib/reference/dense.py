@@ -8,12 +8,19 @@ O(N) kernels in ``tetherlib.core`` (it reads only the data of a ``System``):
   exact (to round-off) because every constraint is a quadratic polynomial of the positions;
 - the applied forces use extended precision for the gravity difference instead of the
   cancellation-free rewrite of the production path;
-- the full (2M + N) x (2M + N) KKT system of Eq. 11 is solved by LU (O(N^3)), or, with
+- the full (cM + n_c) x (cM + n_c) KKT system of Eq. 11 is solved by LU (O(N^3)), or, with
   ``method="eq12"``, the corrected Eq. 12 (the printed one lacks the M^-1 Q term):
   q'' = M^-1 Q - M^-1 Phi_q^T (Phi_q M^-1 Phi_q^T)^-1 (Phi_q M^-1 Q - gamma).
 
 Sign convention as in the production path: M q'' = Q + Phi_q^T lambda (the paper's Eq. 13 uses
 the opposite sign of lambda).
+
+Three dimensions (``docs/model.md``, section 15): positions and velocities have c = 2 (X, Y) or
+c = 3 (X, Y, Z: Z the orbit normal) components, and every function computes in 3D. A planar
+array is lifted with a zero Z column (``as_3d``), and what the plane lacks is dropped: its Z
+columns and the crawler's out-of-plane row, which are decoupled from the rest for Z = 0 (zero
+coupling, zero right side). There are n_c = N - 1 + (c - 1) constraints with the crawler: the
+strings, then the crawler's c - 1 rows (one planar, two in 3D).
 """
 from __future__ import annotations
 
@@ -23,79 +30,176 @@ from ..core import drive as cdp  # the layout of System.drive_par only
 from ..core.system import DRIVE_SPEED, GRAV_EXACT, System
 
 
-def constraints(q: np.ndarray, N: int, k: int, Lc: float) -> np.ndarray:
-    """Phi(q): N-1 string constraints (|d|^2 - Lc^2)/2, then d_k x (c - p_{k-1}) if k > 0."""
-    p = q.reshape(N + 1, 2)
+def as_3d(a: np.ndarray) -> np.ndarray:
+    """Rows of 2 or 3 components as rows of 3: a planar array gets a Z column of zeros.
+
+    The planar problem is the three-dimensional one restricted to Z = 0 (``docs/model.md``,
+    section 15), so every function of this module lifts its input with this and computes in 3D.
+    """
+    a = np.asarray(a, dtype=float)
+    if a.shape[-1] == 3:
+        return a
+    if a.shape[-1] != 2:
+        raise ValueError(f"rows of shape {a.shape}: give 2 (X, Y) or 3 (X, Y, Z) components")
+    out = np.zeros(a.shape[:-1] + (3,))
+    out[..., :2] = a
+    return out
+
+
+def crawler_axes(dk: np.ndarray) -> np.ndarray:
+    """Two orthonormal directions (2, 3) perpendicular to the crawler's string ``dk`` (2 or 3 components).
+
+    The crawler's constraint rows are (d_k x w) . a_1 and (d_k x w) . a_2 with these held fixed
+    during one evaluation (section 15.4): a_1 is the part of the orbit normal Z perpendicular to
+    the string (exactly Z for a string in the orbit plane, so that row is the planar psi), or of X
+    if the string is within 45 deg of Z; a_2 = e x a_1, e the string's unit vector.
+    """
+    d = as_3d(dk)
+    e = d / np.sqrt(np.dot(d, d))
+    ref = np.array([0.0, 0.0, 1.0]) if abs(e[2]) < np.sqrt(0.5) else np.array([1.0, 0.0, 0.0])
+    a1 = ref - np.dot(ref, e) * e
+    a1 = a1 / np.sqrt(np.dot(a1, a1))
+    return np.array([a1, np.cross(e, a1)])
+
+
+def _components(q: np.ndarray, N: int) -> int:
+    c = q.size // (N + 1)
+    if c not in (2, 3) or c * (N + 1) != q.size:
+        raise ValueError(f"q has {q.size} entries: give 2 or 3 components for each of the {N + 1} bodies")
+    return c
+
+
+def constraints(q: np.ndarray, N: int, k: int, Lc: float, axes: np.ndarray | None = None) -> np.ndarray:
+    """Phi(q): N-1 string constraints (|d|^2 - Lc^2)/2, then the crawler's rows if k > 0.
+
+    ``q`` is the flat positions, 2 or 3 components per body (N + 1 bodies, crawler last). The
+    crawler rows are (d_k x w) . a_i, w = c - p_{k-1}, a_i = ``axes`` (default
+    ``crawler_axes(d_k)`` of this q): two rows in 3D; for a planar q the first only, which is
+    the planar d_k x w (the second, out of the plane, has no column to act on).
+    """
+    c = _components(q, N)
+    p = as_3d(q.reshape(N + 1, c))
     d = p[1:N] - p[0:N - 1]
     phi = 0.5 * (np.sum(d * d, axis=1) - Lc * Lc)
     if k == 0:
         return phi
     dk = p[k] - p[k - 1]
     w = p[N] - p[k - 1]
-    return np.append(phi, dk[0] * w[1] - dk[1] * w[0])
+    if axes is None:
+        axes = crawler_axes(dk)
+    psi = axes @ np.cross(dk, w)
+    return np.concatenate([phi, psi[:c - 1]])
 
 
-def constraint_jacobian(q: np.ndarray, N: int, k: int, Lc: float) -> np.ndarray:
-    """Phi_q by central differences (exact for quadratic constraints), shape (n_c, 2M)."""
+def _frozen_axes(q: np.ndarray, N: int, k: int) -> np.ndarray | None:
+    if k == 0:
+        return None
+    p = as_3d(q.reshape(N + 1, _components(q, N)))
+    return crawler_axes(p[k] - p[k - 1])
+
+
+def constraint_jacobian(q: np.ndarray, N: int, k: int, Lc: float,
+                        axes: np.ndarray | None = None) -> np.ndarray:
+    """Phi_q by central differences (exact for quadratic constraints), shape (n_c, q.size).
+
+    The crawler's axes are those of the unperturbed q (``axes``, default ``crawler_axes``), so
+    every row differentiated is one fixed quadratic polynomial."""
+    if axes is None:
+        axes = _frozen_axes(q, N, k)
     h = Lc  # any step is exact for a quadratic; one of the size of q keeps round-off small
     cols = []
     for i in range(q.size):
         e = np.zeros_like(q)
         e[i] = h
-        cols.append((constraints(q + e, N, k, Lc) - constraints(q - e, N, k, Lc)) / (2.0 * h))
+        cols.append((constraints(q + e, N, k, Lc, axes) - constraints(q - e, N, k, Lc, axes)) / (2.0 * h))
     return np.array(cols).T
 
 
-def gamma(q: np.ndarray, qdot: np.ndarray, N: int, k: int, Lc: float) -> np.ndarray:
-    """gamma = -qdot^T Phi_qq qdot, by the exact second difference of the quadratic Phi."""
+def gamma(q: np.ndarray, qdot: np.ndarray, N: int, k: int, Lc: float,
+          axes: np.ndarray | None = None) -> np.ndarray:
+    """gamma = -qdot^T Phi_qq qdot, by the exact second difference of the quadratic Phi (axes as
+    ``constraint_jacobian``)."""
+    if axes is None:
+        axes = _frozen_axes(q, N, k)
+    c = _components(q, N)
     vmax = np.max(np.abs(qdot))
     if vmax == 0.0:
-        return np.zeros(N - 1 + (k > 0))
+        return np.zeros(N - 1 + (c - 1) * (k > 0))
     eps = Lc / vmax
-    second = (constraints(q + eps * qdot, N, k, Lc) - 2.0 * constraints(q, N, k, Lc)
-              + constraints(q - eps * qdot, N, k, Lc)) / (eps * eps)
+    second = (constraints(q + eps * qdot, N, k, Lc, axes) - 2.0 * constraints(q, N, k, Lc, axes)
+              + constraints(q - eps * qdot, N, k, Lc, axes)) / (eps * eps)
     return -second
 
 
 def applied_forces(pos: np.ndarray, vel: np.ndarray, m: np.ndarray, sys: System) -> np.ndarray:
-    """Q: gravity difference, centrifugal and Coriolis forces in the Hill frame, N, shape (M, 2).
+    """Q: gravity difference, centrifugal and Coriolis forces in the Hill frame, N, shape (M, c).
 
-    ``m`` are the masses the forces act on (the crawler's slot may be 0)."""
+    ``pos``, ``vel`` have c = 2 (X, Y) or 3 (X, Y, Z) components; ``m`` are the masses the
+    forces act on (the crawler's slot may be 0). In 3D the frame adds nothing along Z (it turns
+    about Z); gravity's Z component is -mu Z / r^3 (exact) or -n^2 Z (linear)."""
+    c = pos.shape[1]
+    pos, vel = as_3d(pos), as_3d(vel)
     n, mu, R0 = sys.n, sys.mu, sys.R0
     if sys.gravity == GRAV_EXACT:
         X = pos[:, 0].astype(np.longdouble)
         Y = pos[:, 1].astype(np.longdouble)
+        Z = pos[:, 2].astype(np.longdouble)
         R = np.longdouble(R0)
-        r3 = np.hypot(R + X, Y) ** 3
+        r3 = np.sqrt((R + X) ** 2 + Y * Y + Z * Z) ** 3
         gx = -np.longdouble(mu) * ((R + X) / r3 - 1.0 / (R * R))
         gy = -np.longdouble(mu) * Y / r3
-        a = np.stack([gx + n * n * X, gy + n * n * Y], axis=1).astype(float)
+        gz = -np.longdouble(mu) * Z / r3
+        a = np.stack([gx + n * n * X, gy + n * n * Y, gz], axis=1).astype(float)
     else:
-        a = np.stack([3.0 * n * n * pos[:, 0], np.zeros(pos.shape[0])], axis=1)
+        a = np.stack([3.0 * n * n * pos[:, 0], np.zeros(pos.shape[0]), -n * n * pos[:, 2]], axis=1)
     a[:, 0] += 2.0 * n * vel[:, 1]
     a[:, 1] -= 2.0 * n * vel[:, 0]
-    return m[:, None] * a
+    return (m[:, None] * a)[:, :c]
+
+
+def jacobi_integral(pos: np.ndarray, vel: np.ndarray, m: np.ndarray, sys: System) -> float:
+    """Jacobi integral of the Hill frame, J, for 2 or 3 components and either gravity model.
+
+    Linear gravity: sum m [|v|^2/2 - 3 n^2 X^2/2 + n^2 Z^2/2]; exact gravity:
+    sum m [|v|^2/2 - n^2 (2 R0 X + X^2 + Y^2)/2 - mu (R0 - r)/(r R0)] (the rotating frame's
+    energy minus the reference orbit's constants). ``v`` are Hill-frame velocities."""
+    pos, vel = as_3d(pos), as_3d(vel)
+    n, mu, R0 = sys.n, sys.mu, sys.R0
+    X, Y, Z = pos[:, 0], pos[:, 1], pos[:, 2]
+    kin = 0.5 * np.sum(vel * vel, axis=1)
+    if sys.gravity == GRAV_EXACT:
+        r = np.sqrt((R0 + X) ** 2 + Y * Y + Z * Z)
+        dr = -(2.0 * R0 * X + X * X + Y * Y + Z * Z) / (R0 + r)  # R0 - r, without cancellation
+        pot = -0.5 * n * n * (2.0 * R0 * X + X * X + Y * Y) - mu * dr / (r * R0)
+    else:
+        pot = -1.5 * n * n * X * X + 0.5 * n * n * Z * Z
+    return float(np.sum(m * (kin + pot)))
 
 
 def accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
-                  method: str = "kkt") -> tuple[np.ndarray, np.ndarray]:
-    """Accelerations (M, 2) and multipliers (N,) from the dense system.
+                  method: str = "kkt", axes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Accelerations (M, c) and multipliers from the dense system, c = 2 or 3 components.
 
     Same layout as ``tetherlib.core.rigid.accel`` (k = 0: no crawler; the crawler's slot then
-    gets zero acceleration and a zero multiplier).
+    gets zero acceleration and zero multipliers). Multipliers: N - 1 strings, then the crawler's
+    c - 1 rows ((N,) planar, (N + 1,) in 3D). ``axes``: the crawler rows' directions
+    (``crawler_axes``); on the constraints the accelerations do not depend on them.
     """
     M = pos.shape[0]
     N = M - 1
+    c = pos.shape[1]
     d1 = pos[1] - pos[0]
-    Lc = float(np.hypot(d1[0], d1[1]))
+    Lc = float(np.sqrt(np.dot(d1, d1)))
     m = 1.0 / sys.minv
     Q = applied_forces(pos, vel, m, sys)
     if k == 0:
         Q[N] = 0.0
     q, qd = pos.ravel(), vel.ravel()
-    Pq = constraint_jacobian(q, N, k, Lc)
-    g = gamma(q, qd, N, k, Lc)
-    Mdiag = np.repeat(m, 2)
+    if axes is None:
+        axes = _frozen_axes(q, N, k)
+    Pq = constraint_jacobian(q, N, k, Lc, axes)
+    g = gamma(q, qd, N, k, Lc, axes)
+    Mdiag = np.repeat(m, c)
     nq, nc = q.size, Pq.shape[0]
     if method == "kkt":
         kkt = np.zeros((nq + nc, nq + nc))
@@ -111,10 +215,10 @@ def accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
         a = Minv @ Q.ravel() + Minv @ Pq.T @ lam
     else:
         raise ValueError(f"method={method!r}: choose 'kkt' or 'eq12'")
-    acc = a.reshape(M, 2)
+    acc = a.reshape(M, c)
     if k == 0:
         acc[N] = 0.0
-        lam = np.append(lam, 0.0)
+        lam = np.append(lam, np.zeros(c - 1))
     return acc, lam
 
 
@@ -139,23 +243,28 @@ def prescribed(t: float, par: np.ndarray) -> tuple[float, float, float]:
 
 def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, t: float = 0.0,
                          max_iter: int = 200) -> tuple[np.ndarray, np.ndarray]:
-    """Accelerations (M, 2) and (string, crawler) multipliers plus the drive and friction forces
-    along the string (N,) + 2, from the dense KKT system with the crawler on string k > 0 driven.
+    """Accelerations (M, c) and (string, crawler) multipliers plus the drive and friction forces
+    along the string (N - 1 + (c - 1),) + 2, from the dense KKT system with the crawler on
+    string k > 0 driven; c = 2 or 3 components.
 
     Speed drive: the constraint chi = w . d - u_p(t) |d|^2 is one more row; its Jacobian by
     central differences (exact: chi is quadratic in q), gamma = -(chi_qq[qdot, qdot]
     + 2 chi_qt qdot + chi_tt) with chi_qt qdot = -u_p' (|d|^2)_q qdot and chi_tt = -u_p'' |d|^2.
     Force drive: the thrust, viscous and Coulomb friction as a tangential pair of applied forces,
-    the Coulomb force found by fixed-point iteration on the crawler's normal force.
+    the Coulomb force found by fixed-point iteration on the crawler's normal force, whose
+    magnitude is |d_k| times the norm of the crawler rows' multipliers (their gradients on the
+    crawler, a_i x d_k, are orthogonal and of length |d_k|).
     """
     M = pos.shape[0]
+    c = pos.shape[1]
+    nr = c - 1  # crawler rows
     N = M - 1
     Lc = sys.Lc
     m = 1.0 / sys.minv
     par = sys.drive_par
     q, qd = pos.ravel(), vel.ravel()
     d = pos[k] - pos[k - 1]
-    ell = float(np.hypot(*d))
+    ell = float(np.sqrt(np.dot(d, d)))
     e = d / ell
     u = float(np.dot(pos[N] - pos[k - 1], d) / ell ** 2)
     sdot = float(np.dot(vel[N] - (1.0 - u) * vel[k - 1] - u * vel[k], e))
@@ -168,7 +277,7 @@ def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, 
         u_p, du, ddu = (s_p - (k - 1) * Lc) / Lc, v_p / Lc, a_p / Lc
 
         def chi(x, up):
-            p = x.reshape(M, 2)
+            p = x.reshape(M, c)
             dd = p[k] - p[k - 1]
             return np.dot(p[N] - p[k - 1], dd) - up * np.dot(dd, dd)
 
@@ -182,7 +291,7 @@ def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, 
         g = np.append(g, -chi_qq + 2.0 * du * B_q + ddu * B)
     nq, nc = q.size, Pq.shape[0]
     kkt = np.zeros((nq + nc, nq + nc))
-    kkt[:nq, :nq] = np.diag(np.repeat(m, 2))
+    kkt[:nq, :nq] = np.diag(np.repeat(m, c))
     kkt[:nq, nq:] = -Pq.T
     kkt[nq:, :nq] = Pq
     thrust = 0.0 if speed else par[cdp.PAR_THRUST]
@@ -196,21 +305,23 @@ def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, 
         Q[k] -= u * f * e
         sol = np.linalg.solve(kkt, np.concatenate([Q.ravel(), g]))
         lam = sol[nq:]
-        f_new = 0.0 if speed else -par[cdp.PAR_MU] * abs(lam[N - 1]) * ell * np.tanh(sdot / par[cdp.PAR_CREEP])
+        f_new = 0.0 if speed else -par[cdp.PAR_MU] * float(np.sqrt(np.sum(lam[N - 1:N - 1 + nr] ** 2))) * ell * np.tanh(sdot / par[cdp.PAR_CREEP])
         if abs(f_new - f_c) <= 1e-15 * max(abs(f_new), 1e-300):
             f_c = f_new
             break
         f_c = f_new
-    force = lam[N] * float(np.dot(Pq[-1].reshape(M, 2)[N], e)) if speed else thrust
-    return sol[:nq].reshape(M, 2), np.concatenate([lam[:N], [force, visc + f_c]])
+    force = lam[N - 1 + nr] * float(np.dot(Pq[-1].reshape(M, c)[N], e)) if speed else thrust
+    return sol[:nq].reshape(M, c), np.concatenate([lam[:N - 1 + nr], [force, visc + f_c]])
 
 
 def dense_rhs(sys: System, k: int):
-    """f(t, y) on the flattened state (positions then velocities) for scipy's solve_ivp."""
+    """f(t, y) on the flattened state (positions then velocities) for scipy's solve_ivp.
+
+    The flat state is ``Y.ravel()`` of a (2M, c) state, c = 2 or 3 (read from ``y.size``)."""
     M = sys.minv.shape[0]
 
     def f(t, y):
-        Y = y.reshape(2 * M, 2)
+        Y = y.reshape(2 * M, y.size // (2 * M))
         acc, _ = accelerations(Y[:M], Y[M:], k, sys)
         return np.concatenate([Y[M:].ravel(), acc.ravel()])
 
@@ -219,15 +330,19 @@ def dense_rhs(sys: System, k: int):
 
 def elastic_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
                           EA: float, zeta: float) -> tuple[np.ndarray, np.ndarray]:
-    """Accelerations (M, 2) and string tensions (N-1,) of the elastic tether, from a dense KKT solve.
+    """Accelerations (M, c) and string tensions (N-1,) of the elastic tether, from a dense KKT solve
+    (c = 2 or 3 components).
 
     Written apart from ``tetherlib.core.elastic``: each string's tension from its definition,
     T = max(0, EA/Lc (l - Lc) + c dl/dt) while l > Lc (0 while slack), with c = 2 zeta sqrt(EA/Lc mu)
     and mu the reduced mass of the string's two particles; the strings' pulls added to Q; the
-    crawler on the chord of string k (k > 0) as the one constraint row of Eq. 11 (the crawler row
-    of ``constraints``, its Jacobian and gamma by the same exact central differences).
+    crawler on the chord of string k (k > 0) as the constraint rows of Eq. 11 (the crawler rows
+    of ``constraints``, one planar, two in 3D, their Jacobian and gamma by the same exact
+    central differences).
     """
     M = pos.shape[0]
+    c = pos.shape[1]
+    nr = c - 1
     N = M - 1
     Lc = sys.Lc
     m = 1.0 / sys.minv
@@ -237,7 +352,7 @@ def elastic_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
     T = np.zeros(N - 1)
     for j in range(1, N):
         d = pos[j] - pos[j - 1]
-        ell = float(np.hypot(d[0], d[1]))
+        ell = float(np.sqrt(np.dot(d, d)))
         if ell <= Lc:
             continue
         rate = float(np.dot(d, vel[j] - vel[j - 1])) / ell
@@ -250,12 +365,12 @@ def elastic_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
         acc[N] = 0.0
         return acc, T
     q, qd = pos.ravel(), vel.ravel()
-    row = constraint_jacobian(q, N, k, Lc)[-1:]  # the crawler row only
-    g = gamma(q, qd, N, k, Lc)[-1:]
+    row = constraint_jacobian(q, N, k, Lc)[-nr:]  # the crawler rows only
+    g = gamma(q, qd, N, k, Lc)[-nr:]
     nq = q.size
-    kkt = np.zeros((nq + 1, nq + 1))
-    kkt[:nq, :nq] = np.diag(np.repeat(m, 2))
+    kkt = np.zeros((nq + nr, nq + nr))
+    kkt[:nq, :nq] = np.diag(np.repeat(m, c))
     kkt[:nq, nq:] = -row.T
     kkt[nq:, :nq] = row
     sol = np.linalg.solve(kkt, np.concatenate([Q.ravel(), g]))
-    return sol[:nq].reshape(M, 2), T
+    return sol[:nq].reshape(M, c), T
