@@ -62,6 +62,11 @@ def crawler_axes(dk: np.ndarray) -> np.ndarray:
     return np.array([a1, np.cross(e, a1)])
 
 
+def _length(d: np.ndarray) -> float:
+    """|d| of a 2- or 3-component vector, m; for a planar one exactly the planar np.hypot."""
+    return float(np.hypot(np.hypot(d[0], d[1]), d[2] if d.size == 3 else 0.0))
+
+
 def _components(q: np.ndarray, N: int) -> int:
     c = q.size // (N + 1)
     if c not in (2, 3) or c * (N + 1) != q.size:
@@ -189,7 +194,7 @@ def accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
     N = M - 1
     c = pos.shape[1]
     d1 = pos[1] - pos[0]
-    Lc = float(np.sqrt(np.dot(d1, d1)))
+    Lc = _length(d1)
     m = 1.0 / sys.minv
     Q = applied_forces(pos, vel, m, sys)
     if k == 0:
@@ -264,7 +269,7 @@ def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, 
     par = sys.drive_par
     q, qd = pos.ravel(), vel.ravel()
     d = pos[k] - pos[k - 1]
-    ell = float(np.sqrt(np.dot(d, d)))
+    ell = _length(d)
     e = d / ell
     u = float(np.dot(pos[N] - pos[k - 1], d) / ell ** 2)
     sdot = float(np.dot(vel[N] - (1.0 - u) * vel[k - 1] - u * vel[k], e))
@@ -352,7 +357,7 @@ def elastic_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
     T = np.zeros(N - 1)
     for j in range(1, N):
         d = pos[j] - pos[j - 1]
-        ell = float(np.sqrt(np.dot(d, d)))
+        ell = _length(d)
         if ell <= Lc:
             continue
         rate = float(np.dot(d, vel[j] - vel[j - 1])) / ell
