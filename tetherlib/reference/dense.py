@@ -88,12 +88,12 @@ def constraints(q: np.ndarray, N: int, k: int, Lc: float, axes: np.ndarray | Non
     phi = 0.5 * (np.sum(d * d, axis=1) - Lc * Lc)
     if k == 0:
         return phi
-    dk = p[k] - p[k - 1]
-    w = p[N] - p[k - 1]
+    (dx, dy, dz), (wx, wy, wz) = p[k] - p[k - 1], p[N] - p[k - 1]
     if axes is None:
-        axes = crawler_axes(dk)
-    psi = axes @ np.cross(dk, w)
-    return np.concatenate([phi, psi[:c - 1]])
+        axes = crawler_axes(p[k] - p[k - 1])
+    cross = (dy * wz - dz * wy, dz * wx - dx * wz, dx * wy - dy * wx)  # d_k x w (np.cross is slow here)
+    psi = [a[0] * cross[0] + a[1] * cross[1] + a[2] * cross[2] for a in axes[:c - 1]]
+    return np.concatenate([phi, psi])
 
 
 def _frozen_axes(q: np.ndarray, N: int, k: int) -> np.ndarray | None:
