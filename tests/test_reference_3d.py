@@ -6,7 +6,8 @@
   Cartesian coordinates by the dense formulation against the independently derived pitch/roll
   equations (``tetherlib.analysis.dumbbell3d``), and its small roll at exactly 2n;
 - the Jacobi integral and the constraints of a 3D N = 6 run with the crawler;
-- a planar start stays planar and follows the planar run.
+- a planar start stays planar and follows the planar run;
+- the crawler's drive in 3D: the speed drive's arc length, Coulomb friction on the 3D normal force.
 """
 import math
 
@@ -345,3 +346,54 @@ def test_straight_start_is_on_the_constraints_and_turns_rigidly():
     assert np.allclose(np.sum((1.0 / sys.minv)[:, None] * pos, axis=0), 0.0, atol=1e-10)
     th, ph = db.angles_from_positions(pos[0], pos[N - 1])
     assert abs(th - 0.2) < 1e-14 and abs(ph + 0.3) < 1e-14
+
+
+# -- 5. the crawler's drive in 3D ------------------------------------------------------------
+
+def test_speed_drive_holds_the_prescribed_arc_length_in_3d():
+    from tetherlib.reference.dense import driven_accelerations, prescribed
+
+    p = MAST.with_(n_particles=6, drive_speed=0.4, drive_ramp=100.0)
+    N, Lc, k, S0 = 6, p.string_length, 4, 650.0
+    M, n = N + 1, p.mean_motion
+    sys = build_system(p, S0=S0)
+    pos, vel = db.straight_start(np.append(np.arange(N) * Lc, S0), 1.0 / sys.minv, 0.1, 0.2, 0.3 * n, -0.2 * n)
+
+    def f(t, y):
+        Y = y.reshape(2 * M, 3)
+        a, _ = driven_accelerations(Y[:M], Y[M:], k, sys, t)
+        return np.concatenate([Y[M:].ravel(), a.ravel()])
+
+    t = np.linspace(0.0, 200.0, 21)
+    sol = solve_ivp(f, (0.0, t[-1]), np.vstack([pos, vel]).ravel(), method="DOP853", rtol=1e-12, atol=1e-11, t_eval=t)
+    Y = sol.y.T.reshape(t.size, 2 * M, 3)
+    s = np.array([(k - 1) * Lc + np.dot(y[N] - y[k - 1], y[k] - y[k - 1]) / np.linalg.norm(y[k] - y[k - 1]) for y in Y])
+    s_p = np.array([prescribed(tt, sys.drive_par)[0] for tt in t])
+    # without projection the drive row drifts with the integration error: 6e-9 m at rtol 1e-12
+    assert np.max(np.abs(s - s_p)) < 1e-7 and s[-1] - s[0] > 50.0
+    assert np.max(np.abs(Y[:, :M, 2])) > 50.0
+
+
+def test_coulomb_friction_presses_with_the_whole_3d_normal_force():
+    from tetherlib.core import drive as cdp
+
+    p = MAST.with_(n_particles=6, drive_force=-0.01, friction=0.5, friction_viscous=0.01)
+    N, Lc, k = 6, p.string_length, 4
+    M = N + 1
+    sys = build_system(p, S0=650.0)
+    par, m = sys.drive_par, 1.0 / sys.minv
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        Y = random_3d_state(rng, N, Lc, k, speed=0.3)
+        a, lam = dense.driven_accelerations(Y[:M], Y[M:], k, sys, 10.0)
+        assert np.all(np.abs(lam[N - 1:N + 1]) > 1e-7)  # both crawler rows carry load
+        d = Y[k] - Y[k - 1]
+        e = d / np.linalg.norm(d)
+        # the crawler's constraint force from Newton's law, independent of the multipliers' layout
+        normal = m[N] * a[N] - dense.applied_forces(Y[:M], Y[M:], m, sys)[N] - (lam[-2] + lam[-1]) * e
+        assert abs(np.dot(normal, e)) < 1e-12 * np.linalg.norm(normal)
+        u = np.dot(Y[N] - Y[k - 1], d) / np.dot(d, d)
+        sdot = np.dot(Y[M + N] - (1 - u) * Y[M + k - 1] - u * Y[M + k], e)
+        coulomb = lam[-1] + par[cdp.PAR_VISCOUS] * sdot
+        expect = -par[cdp.PAR_MU] * np.linalg.norm(normal) * np.tanh(sdot / par[cdp.PAR_CREEP])
+        assert coulomb == pytest.approx(expect, rel=1e-10)
