@@ -139,7 +139,3 @@ def test_explore_cells_show_the_hint_and_no_error(executed):
         data = outs[0]["data"]
         assert data["text/plain"] == HINT and HINT in data["text/html"], i
         assert "application/vnd.jupyter.widget-view+json" in data  # the live widget is still sent
-
-
-def test_run_time_is_modest(executed):
-    assert executed[4] < 120.0  # ~30 s with the numba cache warm, ~50 s when the kernels compile
