@@ -102,3 +102,48 @@ def test_notebooks_are_stored_with_small_outputs(path):
     mimes = {m for c in nb.cells if c.cell_type == "code" for o in c.outputs for m in o.get("data", {})}
     assert "image/gif" not in mimes and "video/mp4" not in mimes  # no animations in notebooks
     assert path.stat().st_size < 1_500_000
+
+
+def test_two_workers_give_the_files_and_table_of_one(folder, tmp_path, capsys):
+    """--jobs 2 runs the notebooks in worker processes: the same executed notebooks, figures and
+    time table (every notebook, by name) as --jobs 1; a failure is still reported with its cell."""
+    _notebook(folder / "c_fails.ipynb", "x = 1.0", "y = 2\nraise ValueError(f'x is {x}, not {y}')")
+    outs = {}
+    for jobs in (1, 2):
+        out = tmp_path / f"o{jobs}"
+        assert main(["reproduce", "--notebooks", str(folder), "--out", str(out), "--no-site",
+                     "--jobs", str(jobs)]) == 1
+        printed = capsys.readouterr()
+        assert "c_fails.ipynb: FAILED: ValueError: x is 1.0, not 2 in cell 2 ('y = 2')" in printed.out + printed.err
+        table = [li.split()[0] for li in printed.out.splitlines() if li.endswith(" s") is False and ".ipynb" in li
+                 and "FAILED:" not in li]
+        assert table == ["a_with_fig_dir.ipynb", "b_png_param.ipynb", "c_fails.ipynb"]
+        assert (out / "figures" / "a.png").stat().st_size > 0 and (out / "figures" / "b.png").stat().st_size > 0
+        outs[jobs] = out
+    for name in ("a_with_fig_dir.ipynb", "b_png_param.ipynb"):
+        texts = []
+        for jobs in (1, 2):
+            nb = nbformat.read(outs[jobs] / "notebooks" / name, as_version=4)
+            texts.append([o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs])
+        assert texts[0] == texts[1] and any("S0 =" in t for t in texts[0])
+    assert list(json.loads((outs[2] / "timings.json").read_text())) == ["a_with_fig_dir.ipynb", "b_png_param.ipynb",
+                                                                         "c_fails.ipynb"]
+
+
+def test_the_longest_notebook_starts_first(folder, tmp_path):
+    paths = reproduce.select(folder)
+    previous = tmp_path / "timings.json"
+    previous.write_text(json.dumps({"a_with_fig_dir.ipynb": 1.0, "b_png_param.ipynb": 30.0}))
+    expected = reproduce.expected_seconds(paths, previous)
+    assert [p.name for p in reproduce.longest_first(paths, expected)] == ["b_png_param.ipynb", "a_with_fig_dir.ipynb"]
+    # without an earlier run: the times the stored notebooks recorded (nb 12 is the slowest)
+    real = reproduce.select(reproduce.NOTEBOOKS)
+    order = reproduce.longest_first(real, reproduce.expected_seconds(real))
+    assert order[0].name == "12_slack_tether.ipynb"
+    assert reproduce.stored_seconds(real[0]) > 0.0
+
+
+@pytest.mark.parametrize("jobs", ["0", "65"])
+def test_jobs_out_of_range_is_refused(folder, tmp_path, capsys, jobs):
+    assert main(["reproduce", "--notebooks", str(folder), "--out", str(tmp_path / "o"), "--jobs", jobs]) == 2
+    assert "--jobs" in capsys.readouterr().err

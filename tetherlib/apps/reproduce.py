@@ -8,6 +8,12 @@ defines NAME; a notebook with a ``fig_dir`` parameter writes its figures straigh
 executed notebooks go to ``OUT/notebooks`` and the documentation site, built from them without
 executing them again, to ``OUT/site`` (:mod:`tetherlib.apps.site`). ``--inplace`` instead re-executes
 the notebooks where they are (``make notebooks``), so the stored outputs match the code.
+
+The notebooks run on ``--jobs`` worker processes (default 2), one papermill (or nbclient) run per
+process, the longest first (the times of the previous run in ``OUT/timings.json``, else those the
+stored notebook recorded for its cells); the executed notebooks, the figures and the printed summary
+do not depend on the order in which they finish: the time table printed at the end lists every
+notebook by name, and the site is built after all have run.
 """
 from __future__ import annotations
 
@@ -19,6 +25,7 @@ import math
 import shutil
 import sys
 import time
+from datetime import datetime
 from pathlib import Path
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
@@ -39,6 +46,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--inplace", action="store_true",
                         help="re-execute the notebooks in place (stored outputs), no site")
     parser.add_argument("--timeout", type=float, default=900.0, help="per-cell timeout, s")
+    parser.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
+                        help=f"notebooks run at the same time, each in a worker process (default {DEFAULT_JOBS}; "
+                             "1: one after the other in this process)")
+
+
+#: notebooks run at the same time by default (the machine the targets are measured on has 2 cores)
+DEFAULT_JOBS = 2
 
 
 #: longest ``-p`` value, characters: a longer one is refused, not parsed
@@ -202,11 +216,113 @@ def _error(message) -> int:
     return 2
 
 
+def stored_seconds(path: Path) -> float:
+    """Seconds the stored notebook's cells took when it was last executed (nbclient records each
+    cell's start and reply in ``metadata.execution``); 0.0 when it recorded none."""
+    import nbformat
+
+    try:
+        cells = nbformat.read(path, as_version=4).cells
+    except (OSError, ValueError):
+        return 0.0
+    total = 0.0
+    for cell in cells:
+        ex = cell.get("metadata", {}).get("execution", {})
+        start, end = ex.get("iopub.execute_input"), ex.get("shell.execute_reply")
+        if start and end:
+            try:
+                total += (datetime.fromisoformat(end.replace("Z", "+00:00"))
+                          - datetime.fromisoformat(start.replace("Z", "+00:00"))).total_seconds()
+            except ValueError:
+                continue
+    return max(total, 0.0)
+
+
+def expected_seconds(paths: list[Path], previous: Path | None = None) -> dict:
+    """How long each notebook is expected to take, s: its time in ``previous`` (the
+    ``timings.json`` of an earlier run) if there, else :func:`stored_seconds`."""
+    known = {}
+    if previous is not None and previous.is_file():
+        try:
+            data = json.loads(previous.read_text())
+            known = {k: float(v) for k, v in data.items() if isinstance(v, (int, float))}
+        except (OSError, ValueError, AttributeError):
+            known = {}
+    return {p: known.get(p.name, stored_seconds(p)) for p in paths}
+
+
+def longest_first(paths: list[Path], expected: dict) -> list[Path]:
+    """``paths`` in the order to start them: the longest expected first (ties by name), so that
+    the slowest notebook does not start last and leave one worker idle at the end."""
+    return sorted(paths, key=lambda p: (-expected.get(p, 0.0), p.name))
+
+
+def _execute_one(job: tuple) -> tuple:
+    """Run one notebook (in a worker process or in this one): ``job`` is (path, target or None for
+    in place, parameters, timeout). Returns (name, seconds, error line or None); never raises."""
+    path, target, params, timeout = job
+    path = Path(path)
+    t0 = time.perf_counter()
+    error = None
+    try:
+        if target is None:
+            execute_inplace(path, timeout)
+        else:
+            import papermill
+
+            papermill.execute_notebook(str(path), str(target), parameters=params, cwd=str(path.parent),
+                                       kernel_name="python3", progress_bar=False, execution_timeout=timeout)
+    except Exception as err:  # noqa: BLE001 -- papermill raises its own types; reported, the others go on
+        error = failure(err, path)
+    return path.name, time.perf_counter() - t0, error
+
+
+def execute_all(jobs: list[tuple], workers: int, done=None) -> dict:
+    """Run every job of :func:`_execute_one` on ``workers`` processes (1: here, in order), in the
+    order given; ``done(name, seconds, error)`` is called as each finishes (in the order they
+    finish). Returns name -> (seconds, error or None)."""
+    results = {}
+
+    def finished(res):
+        results[res[0]] = res[1:]
+        if done is not None:
+            done(*res)
+
+    if workers == 1 or len(jobs) < 2:
+        for job in jobs:
+            finished(_execute_one(job))
+        return results
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # spawn: a clean interpreter per worker (no threads or open kernels inherited from this one)
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = [pool.submit(_execute_one, job) for job in jobs]
+        for fut in as_completed(futures):
+            finished(fut.result())
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return results
+
+
+def time_table(timings: dict, failed=(), extra: dict | None = None) -> str:
+    """The per-notebook wall times as a table, by notebook name, then ``extra`` rows (label -> s)."""
+    lines = [f"{'notebook':40s} {'wall [s]':>8s}"]
+    for name in sorted(timings):
+        lines.append(f"{name:40s} {timings[name]:8.1f}{'  FAILED' if name in failed else ''}")
+    for label, secs in (extra or {}).items():
+        lines.append(f"{label:40s} {secs:8.1f}")
+    return "\n".join(lines)
+
+
 def run(args) -> int:
     from tqdm.auto import tqdm
 
     if not (args.timeout > 0 and math.isfinite(args.timeout)):
         return _error(f"--timeout={args.timeout} must be a finite number of seconds > 0")
+    if not 1 <= args.jobs <= 64:
+        return _error(f"--jobs={args.jobs} must be between 1 and 64")
     if args.inplace and args.parameter:
         return _error("-p is not applied with --inplace (the stored notebooks run with their own parameters)")
     try:
@@ -228,50 +344,44 @@ def run(args) -> int:
         for path in paths:
             print(f"{path.name}: {planned[path]}")
         return 0
+    t_start = time.perf_counter()
+    previous = None if args.inplace else out / "timings.json"
+    order = longest_first(paths, expected_seconds(paths, previous))
+    bar = tqdm(total=len(paths), desc="notebooks", unit="nb")
+
+    def done(name, secs, error):
+        bar.update()
+        bar.set_postfix_str(name)
+        if error is not None:
+            tqdm.write(f"{name}: FAILED: {error}{' (not written)' if args.inplace else ''}")
+
     if args.inplace:
-        failed = []
-        for path in tqdm(paths, desc="notebooks", unit="nb"):
-            t0 = time.perf_counter()
-            try:
-                execute_inplace(path, args.timeout)
-            except Exception as err:  # noqa: BLE001 -- report the cell, keep going, leave the file as it was
-                failed.append(path.name)
-                tqdm.write(f"{path.name}: FAILED: {failure(err, path)} (not written)")
-                continue
-            print(f"{path.name}: {time.perf_counter() - t0:.1f} s", flush=True)
+        results = execute_all([(str(p), None, {}, args.timeout) for p in order], args.jobs, done)
+        bar.close()
+        timings = {name: secs for name, (secs, _) in results.items()}
+        failed = sorted(name for name, (_, err) in results.items() if err is not None)
+        print(time_table(timings, failed, {"total (wall)": time.perf_counter() - t_start}))
         if failed:
             print(f"tetherlib reproduce: {len(failed)} notebook(s) failed: {', '.join(failed)}", file=sys.stderr)
             return 1
         return 0
 
-    import papermill
-
     fig_dir.mkdir(parents=True, exist_ok=True)
     nb_dir.mkdir(parents=True, exist_ok=True)
-    timings, failed, executed = {}, [], []
-    bar = tqdm(paths, desc="notebooks", unit="nb")
-    for path in bar:
-        bar.set_postfix_str(path.name)
-        params = planned[path]
-        target = nb_dir / path.name
-        t0 = time.perf_counter()
-        try:
-            papermill.execute_notebook(str(path), str(target), parameters=params, cwd=str(path.parent),
-                                       kernel_name="python3", progress_bar=False,
-                                       execution_timeout=args.timeout)
-        except Exception as err:  # noqa: BLE001 -- papermill raises its own types; keep going
-            failed.append(path.name)
-            tqdm.write(f"{path.name}: FAILED: {failure(err, path)}")
-        timings[path.name] = time.perf_counter() - t0
-        if target.exists():
-            executed.append(target)
-        for png in _pngs_named(path, params, path.parent):
+    results = execute_all([(str(p), str(nb_dir / p.name), planned[p], args.timeout) for p in order], args.jobs, done)
+    bar.close()
+    timings = {p.name: results[p.name][0] for p in paths}  # by name: the same file whatever finished first
+    failed = [p.name for p in paths if results[p.name][1] is not None]
+    executed = [nb_dir / p.name for p in paths if (nb_dir / p.name).exists()]
+    for path in paths:
+        for png in _pngs_named(path, planned[path], path.parent):
             if png.exists() and png.parent != fig_dir:
                 shutil.copy2(png, fig_dir / png.name)
     (out / "timings.json").write_text(json.dumps(timings, indent=1))
-    for name, secs in timings.items():
-        print(f"{name:40s} {secs:6.1f} s{'  FAILED' if name in failed else ''}")
+    t_notebooks = time.perf_counter() - t_start
     print(f"figures: {fig_dir} ({len(list(fig_dir.glob('*.png')))} PNG files)")
+    extra = {f"all notebooks (wall, {min(args.jobs, len(paths))} at a time)": t_notebooks}
+    status = 0
     if not args.no_site and executed:
         from . import site
 
@@ -280,10 +390,13 @@ def run(args) -> int:
             index = site.build(out / "site", Path(args.notebooks), nb_dir)
         except RuntimeError as err:
             print(f"tetherlib reproduce: the site could not be built: {err}", file=sys.stderr)
-            return 1
-        print(f"site: {index} ({time.perf_counter() - t0:.0f} s; serve it with "
-              f"python -m http.server -d {out / 'site'}, or open the file)")
+            status = 1
+        else:
+            print(f"site: {index} (serve it with python -m http.server -d {out / 'site'}, or open the file)")
+        extra["site"] = time.perf_counter() - t0
+    extra["total (wall)"] = time.perf_counter() - t_start
+    print(time_table(timings, failed, extra))
     if failed:
         print(f"tetherlib reproduce: {len(failed)} notebook(s) failed: {', '.join(failed)}", file=sys.stderr)
         return 1
-    return 0
+    return status
