@@ -2,7 +2,8 @@
 #   make reproduce   set up .venv (if missing), run every notebook headless, write results/ and
 #                    build the documentation site into results/site/
 #   make test        set up .venv (if missing), check the layers (import-linter), run the unit
-#                    tests and nbval over notebooks/
+#                    tests and nbval over notebooks/, except those marked slow (nbval of nb 12)
+#   make test-all    every test: make test with the slow ones, make docs, make test-browser (CI: .ci/run)
 # and more:
 #   make docs          the documentation site alone (results/site/index.html) from the executed
 #                      notebooks of make reproduce, or the stored ones; executes nothing
@@ -13,7 +14,7 @@ PY := .venv/bin/python
 # nbval options and test paths are in pyproject.toml; xdist must keep a notebook on one worker
 PYTEST_ARGS := -n 2 --dist loadfile
 
-.PHONY: reproduce test test-browser app notebooks venv docs
+.PHONY: reproduce test test-all test-slow test-browser app notebooks venv docs
 
 reproduce: $(PY)
 	$(PY) -m tetherlib reproduce --out results/
@@ -22,9 +23,18 @@ reproduce: $(PY)
 docs: $(PY)
 	$(PY) -m tetherlib docs --out results/site
 
+# the tests marked slow (pyproject.toml; notebooks/conftest.py SLOW_NOTEBOOKS) are left out here
 test: $(PY)
 	.venv/bin/lint-imports
-	$(PY) -m pytest $(PYTEST_ARGS)
+	$(PY) -m pytest $(PYTEST_ARGS) -m "not slow"
+
+test-slow: $(PY)
+	$(PY) -m pytest $(PYTEST_ARGS) -m slow
+
+# every test, the one command CI runs (.ci/run): layers, unit tests and nbval (slow ones included),
+# the documentation site, then the browser tests on the site it built
+test-all: test test-slow docs
+	TETHERLIB_SITE=results/site $(MAKE) test-browser
 
 # Playwright drives Debian's Chromium (it cannot download a browser of its own here); the tests
 # start JupyterLab, the app and the built site on 127.0.0.1 (a few minutes in all)

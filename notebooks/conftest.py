@@ -5,6 +5,9 @@ text of a run whose start and tolerances are moved by a relative 1e-12, as anoth
 bits would move them. A printed digit that changes is one another machine would not reproduce:
 print what is stable instead (a bound, an order of magnitude, a rounded value with its spread).
 Only the notebook kernels get the variable; the unit tests in the same process do not.
+
+The notebooks of ``SLOW_NOTEBOOKS`` are marked ``slow``: ``make test`` leaves them out (``-m "not
+slow"``), ``make test-all`` (what CI runs, ``.ci/run``) and a bare ``pytest`` run them.
 """
 import os
 
@@ -14,6 +17,16 @@ from tetherlib.model.roundoff import ENV
 
 #: the relative perturbation of every run in a notebook under test
 ROUNDOFF = "1e-12"
+
+#: notebooks whose nbval check is marked ``slow`` (measured alone on two cores: nb 12, the elastic
+#: runs, 428 s of the ~670 s all notebooks take)
+SLOW_NOTEBOOKS = ("12_slack_tether.ipynb",)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if type(item).__name__ == "IPyNbCell" and item.path.name in SLOW_NOTEBOOKS:
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.hookimpl(hookwrapper=True, tryfirst=True)

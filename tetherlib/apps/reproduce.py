@@ -317,6 +317,7 @@ def time_table(timings: dict, failed=(), extra: dict | None = None) -> str:
 
 
 def run(args) -> int:
+    t_start = time.perf_counter()  # the total in the time table counts the checks and the plans too
     from tqdm.auto import tqdm
 
     if not (args.timeout > 0 and math.isfinite(args.timeout)):
@@ -344,7 +345,6 @@ def run(args) -> int:
         for path in paths:
             print(f"{path.name}: {planned[path]}")
         return 0
-    t_start = time.perf_counter()
     previous = None if args.inplace else out / "timings.json"
     order = longest_first(paths, expected_seconds(paths, previous))
     bar = tqdm(total=len(paths), desc="notebooks", unit="nb")
