@@ -147,3 +147,21 @@ def test_the_longest_notebook_starts_first(folder, tmp_path):
 def test_jobs_out_of_range_is_refused(folder, tmp_path, capsys, jobs):
     assert main(["reproduce", "--notebooks", str(folder), "--out", str(tmp_path / "o"), "--jobs", jobs]) == 2
     assert "--jobs" in capsys.readouterr().err
+
+
+def test_the_notebooks_get_the_run_cache_unless_no_cache(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("TETHERLIB_RUN_CACHE", raising=False)
+    d = tmp_path / "nbs"
+    d.mkdir()
+    _notebook(d / "env.ipynb", "x = 1", "import os\nprint('cache:', os.environ.get('TETHERLIB_RUN_CACHE'))")
+    seen = {}
+    for flag in ([], ["--no-cache"]):
+        out = tmp_path / ("off" if flag else "on")
+        assert main(["reproduce", "--notebooks", str(d), "--out", str(out), "--no-site", *flag]) == 0
+        nb = nbformat.read(out / "notebooks" / "env.ipynb", as_version=4)
+        seen[bool(flag)] = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    capsys.readouterr()
+    assert seen[False].strip() == f"cache: {(tmp_path / 'on' / 'cache').resolve()}"
+    assert seen[True].strip() == "cache: None"
+    import os
+    assert "TETHERLIB_RUN_CACHE" not in os.environ  # restored afterwards

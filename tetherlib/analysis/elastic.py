@@ -18,14 +18,19 @@ from ..model.params import TetherParams
 from ..model.result import SimulationError, SimulationResult
 from ..model.simulate import simulate
 from ..model.system import build_system
+from . import run_cache
 from .closed_forms import equilibrium_tensions
 from .progress import Progress
 
 
 def run(params: TetherParams, S0, **kwargs) -> tuple[SimulationResult, str]:
-    """``simulate``, a numerical failure returned as (partial result, message) instead of raised."""
+    """``simulate``, a numerical failure returned as (partial result, message) instead of raised.
+
+    A run that ends without a failure is taken from, or stored in, the run cache when it is on
+    (``TETHERLIB_RUN_CACHE``, set by ``tetherlib reproduce``: :mod:`tetherlib.analysis.run_cache`).
+    """
     try:
-        return simulate(params, S0, **kwargs), ""
+        return run_cache.cached(lambda: simulate(params, S0, **kwargs), params, S0, kwargs)[0], ""
     except SimulationError as err:
         return err.result, str(err).split(";")[0]
 

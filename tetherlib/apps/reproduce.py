@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import functools
 import json
 import math
+import os
 import shutil
 import sys
 import time
@@ -46,6 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--inplace", action="store_true",
                         help="re-execute the notebooks in place (stored outputs), no site")
     parser.add_argument("--timeout", type=float, default=900.0, help="per-cell timeout, s")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="make every run again: no run cache (by default the notebooks share slow runs "
+                             "through OUT/cache, keyed by parameters and code; deleting it empties it)")
     parser.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
                         help=f"notebooks run at the same time, each in a worker process (default {DEFAULT_JOBS}; "
                              "1: one after the other in this process)")
@@ -346,6 +351,31 @@ def run(args) -> int:
             print(f"{path.name}: {planned[path]}")
         return 0
     previous = None if args.inplace else out / "timings.json"
+    with _run_cache(None if args.no_cache else out / "cache"):
+        return _execute(args, paths, planned, out, fig_dir, nb_dir, previous, t_start, tqdm)
+
+
+@contextlib.contextmanager
+def _run_cache(folder: Path | None):
+    """``TETHERLIB_RUN_CACHE`` set to ``folder`` for the notebook kernels started meanwhile (left as
+    it is when already set; None: unset, the cache off), restored afterwards."""
+    from ..analysis.run_cache import ENV
+
+    old = os.environ.get(ENV)
+    if folder is None:
+        os.environ.pop(ENV, None)
+    elif old is None:
+        os.environ[ENV] = str(folder)
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(ENV, None)
+        else:
+            os.environ[ENV] = old
+
+
+def _execute(args, paths, planned, out, fig_dir, nb_dir, previous, t_start, tqdm) -> int:
     order = longest_first(paths, expected_seconds(paths, previous))
     bar = tqdm(total=len(paths), desc="notebooks", unit="nb")
 
