@@ -100,3 +100,12 @@ def test_a_failed_run_is_not_stored(monkeypatch, tmp_path):
 def test_a_keyword_without_a_plain_form_is_run_not_cached(tmp_path):
     r, hit = run_cache.cached(lambda: "made", P6, 650.0, {"callback": print}, folder=tmp_path)
     assert (r, hit) == ("made", False) and not any(tmp_path.iterdir())
+
+
+def test_the_rigid_limit_reuses_its_elastic_runs(monkeypatch, tmp_path, counted):
+    monkeypatch.setenv(run_cache.ENV, str(tmp_path / "cache"))
+    a = el.rigid_limit(P6, 650.0, [1e4, 5e4], t_end=20.0, dt_out=5.0)
+    n = len(counted)
+    b = el.rigid_limit(P6, 650.0, [1e4, 5e4], t_end=20.0, dt_out=5.0)
+    assert n == 3 and len(counted) == n + 1  # the second time only the rigid run is made again
+    assert a.tobytes() == b.tobytes()

@@ -68,13 +68,15 @@ def rigid_limit(params: TetherParams, S0: float, EA_values, t_end: float, dt_out
     ``params`` is the elastic system (its EA is replaced); both runs share the output grid.
     Returns a structured array: EA, t_first_crossing (s, the rigid run's; NaN if none before
     t_end), ds_before (m, max |s_el - s_rig| before that crossing), ds_all (m, over the whole
-    run), n_crossings (elastic), steps and wall_time (s) of the elastic run.
+    run), n_crossings (elastic), steps and wall_time (s) of the elastic run. The elastic runs go
+    through the run cache when it is on (:mod:`tetherlib.analysis.run_cache`).
     """
     rigid = simulate(rigid_counterpart(params), S0, t_end=t_end, dt_out=dt_out)
     t_cross = float(rigid.crossings["t"][0]) if rigid.n_crossings else math.nan
     rows = []
     for EA in EA_values:
-        el = simulate(params.with_(axial_stiffness=float(EA)), S0, t_end=t_end, dt_out=dt_out, **kwargs)
+        p, kw = params.with_(axial_stiffness=float(EA)), {"t_end": t_end, "dt_out": dt_out, **kwargs}
+        el = run_cache.cached(lambda: simulate(p, S0, **kw), p, S0, kw)[0]  # (the run cache when on)
         grid_r, grid_e = ~rigid.is_event, ~el.is_event
         n = min(grid_r.sum(), grid_e.sum())
         t = rigid.t[grid_r][:n]
