@@ -6,7 +6,8 @@ bits would move them. A printed digit that changes is one another machine would 
 print what is stable instead (a bound, an order of magnitude, a rounded value with its spread).
 Only the notebook kernels get the variable; the unit tests in the same process do not.
 
-The notebooks of ``SLOW_NOTEBOOKS`` are marked ``slow``: ``make test`` leaves them out (``-m "not
+The notebooks of ``SLOW_NOTEBOOKS`` are marked ``slow`` (as the slowest unit tests are, with
+``@pytest.mark.slow``): ``make test`` leaves them out (``-m "not
 slow"``), ``make test-all`` (what CI runs, ``.ci/run``) and a bare ``pytest`` run them.
 """
 import os

@@ -54,6 +54,7 @@ def test_a_capture_keeps_momenta_and_books_its_loss(tether):
     assert abs((e0 - e1) - loss) < 1e-9 * max(loss, 1e-12) + 1e-9
 
 
+@pytest.mark.slow  # an elastic N = 101 run to 1640 s: 327 s under load (make test-all runs it)
 def test_elastic_balance_closes_over_many_captures():
     # the 101-mass elastic tether folds at the subsatellite from ~1600 s and holds the crawler
     # there again and again; every capture's loss and the dampers' work between them are booked
