@@ -13,7 +13,9 @@ The notebooks run on ``--jobs`` worker processes (default 2), one papermill (or 
 process, the longest first (the times of the previous run in ``OUT/timings.json``, else those the
 stored notebook recorded for its cells); the executed notebooks, the figures and the printed summary
 do not depend on the order in which they finish: the time table printed at the end lists every
-notebook by name, and the site is built after all have run.
+notebook by name, and the site is built after all have run. The notebooks' kernels get
+``TETHERLIB_RUN_CACHE=OUT/cache`` (:mod:`tetherlib.analysis.run_cache`: slow runs stored, keyed by
+parameters and the code's fingerprint, reused by the next run); ``--no-cache`` turns it off.
 """
 from __future__ import annotations
 
