@@ -63,3 +63,38 @@ def test_elastic_balance_closes_over_many_captures():
     assert r.energy_drift < 1e-6, r.energy_drift
     assert r.angular_momentum_drift < 1e-6, r.angular_momentum_drift
     assert np.all(r.captures["energy_lost"] >= 0.0)
+
+
+def test_elastic_free_measure_is_the_slide_of_the_right_hand_side():
+    # the Verlet loop lets a captured crawler go on the closed form (the two strings at J);
+    # oracle: the relative acceleration along each string from the full constrained right-hand
+    # side of the crawler placed free on that string (``slide``), in the Hill frame, and the
+    # same closed form on the Verlet step's non-rotating axes (only lengths and rates enter)
+    from tetherlib.core import verlet
+    p = tl.TetherParams(n_particles=6, tether="elastic")
+    sys = build_system(p)
+    M = sys.m.shape[0]
+    rng = np.random.default_rng(3)
+    F = np.zeros((M * 2, 2))
+    seen = set()
+    for trial in range(40):
+        Y = straight_state(p, 0.5 * p.length)
+        Y[:M - 1] *= 1.0 + 2e-5 * rng.random()  # strings stretched: they pull (~N)
+        Y[:M - 1] += rng.normal(0.0, 5e-2, (M - 1, 2))  # bent, some strings slack
+        Y[M:2 * M - 1] = rng.normal(0.0, 1e-2, (M - 1, 2))  # stretching and slackening
+        J = 1 + trial % (M - 3)
+        Y[M - 1], Y[2 * M - 1] = Y[J], Y[M + J]
+        sys.capture[0] = J
+        sys.minv[J] = 1.0 / (sys.m[J] + sys.m[M - 1])
+        g_rhs = [cap.slide(10.0, Y, sys, fwd, F) for fwd in (True, False)]
+        g, way = cap.elastic_free_measure(Y[:M], Y[M:], sys)
+        assert np.allclose(g, max(g_rhs), rtol=1e-9, atol=1e-12), (g, g_rhs)
+        assert way == (cap.FREE_FORWARD if g_rhs[0] >= g_rhs[1] else cap.FREE_BACKWARD)
+        assert (g, way) == pytest.approx(cap.free_measure(10.0, Y, sys, F), rel=1e-9, abs=1e-12)
+        Q, V = np.zeros((M, 2)), np.zeros((M, 2))
+        verlet._to_inertial(Y, M, 0.7, sys.n, Q, V)
+        assert cap.elastic_free_measure(Q, V, sys)[0] == pytest.approx(g, rel=1e-9, abs=1e-12)
+        seen.add(way)
+        sys.minv[J] = 1.0 / sys.m[J]
+        sys.capture[0] = -1
+    assert seen == {cap.FREE_FORWARD, cap.FREE_BACKWARD}  # both ways were tested

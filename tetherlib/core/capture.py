@@ -23,6 +23,7 @@ from numba import njit
 
 from .crossing import contact_matrix
 from .dynamics import rhs
+from .elastic import string_tension
 from .rigid import project_velocities
 from .slack import kinetic
 from .system import TETHER_ELASTIC
@@ -109,6 +110,54 @@ def free_measure(t, Y, sys, F):
     J = sys.capture[0]
     gf = slide(t, Y, sys, True, F) if J + 1 <= N - 1 else -np.inf
     gb = slide(t, Y, sys, False, F) if J >= 1 else -np.inf
+    if gf >= gb:
+        return gf, FREE_FORWARD
+    return gb, FREE_BACKWARD
+
+
+@njit(cache=True)
+def elastic_free_measure(pos, vel, sys):
+    """:func:`free_measure` of the elastic tether in closed form, from the positions (M, 2), m,
+    and velocities (M, 2), m/s, of one frame (the Hill frame or the Verlet step's non-rotating
+    one: only distances and their rates enter).
+
+    On the elastic tether the crawler feels no string, only gravity and its chord constraint;
+    placed at particle J with its velocity, it has J's gravity and inertial accelerations, and the
+    constraint's forces on the crawler and on J are normal to the chord (psi's gradients there are
+    perp(d) and perp(d) or 0). Its acceleration relative to J along a string is therefore minus
+    J's string-force acceleration along it: with F_J = T_{J+1} e_{J+1} - T_J e_J (e_j the unit
+    chord of string j, from particle j-1 to j; N),
+
+        forward = -F_J . e_{J+1} / m_J,    back = F_J . e_J / m_J    (m/s^2),
+
+    what :func:`slide`'s two right-hand sides give (to round-off: ``test_capture``), at O(1)
+    cost instead of two O(N) right-hand sides and a change of frame per step of a capture.
+    Returns (largest measure, FREE_FORWARD or FREE_BACKWARD); > 0 lets it go.
+    """
+    N = sys.minv.shape[0] - 1
+    J = sys.capture[0]
+    fx = 0.0
+    fy = 0.0
+    ebx = eby = efx = efy = 0.0
+    if J >= 1:  # string J: particle J-1 to J
+        dx = pos[J, 0] - pos[J - 1, 0]
+        dy = pos[J, 1] - pos[J - 1, 1]
+        T, _, ln, _ = string_tension(dx, dy, vel[J, 0] - vel[J - 1, 0], vel[J, 1] - vel[J - 1, 1],
+                                     sys.k_axial, sys.Lc, sys.c_damp[J - 1])
+        ebx, eby = dx / ln, dy / ln
+        fx -= T * ebx
+        fy -= T * eby
+    if J + 1 <= N - 1:  # string J+1: particle J to J+1
+        dx = pos[J + 1, 0] - pos[J, 0]
+        dy = pos[J + 1, 1] - pos[J, 1]
+        T, _, ln, _ = string_tension(dx, dy, vel[J + 1, 0] - vel[J, 0], vel[J + 1, 1] - vel[J, 1],
+                                     sys.k_axial, sys.Lc, sys.c_damp[J])
+        efx, efy = dx / ln, dy / ln
+        fx += T * efx
+        fy += T * efy
+    m_J = sys.m[J]
+    gf = -(fx * efx + fy * efy) / m_J if J + 1 <= N - 1 else -np.inf
+    gb = (fx * ebx + fy * eby) / m_J if J >= 1 else -np.inf
     if gf >= gb:
         return gf, FREE_FORWARD
     return gb, FREE_BACKWARD
