@@ -142,3 +142,20 @@ def test_elastic_rows_have_headers(quick):
         assert row.count("|") == header.count("|") >= 2, (header, row)
     n_rows = len(quick["elastic"]["rhs"]) + len(quick["elastic"]["runs"]) + len(quick["elastic"]["vs_EA"])
     assert sum(ln.count("|") >= 2 for ln in section) == n_rows + 3
+
+
+def test_elastic_only_quick_reports_both_starts_beside_the_rigid_tether():
+    # issue 16: the elastic whole runs with their counts per simulated second and their checks
+    out = subprocess.run([sys.executable, "-m", "tetherlib", "bench", "--elastic-only", "--quick", "--json"],
+                         capture_output=True, text=True, check=True)
+    m = json.loads(out.stdout)["elastic_tether"]
+    assert [row["S0"] for row in m["runs"]] == [600.0, 650.0]
+    for row in m["runs"]:
+        el, rg = row["elastic"], row["rigid"]
+        assert el["end"] in ("mother", "subsatellite") and rg["end"] in ("mother", "subsatellite")
+        assert el["min_tension"] >= 0.0 and el["energy_drift"] < 1e-6
+        assert 0 < el["small_steps"] < el["steps"] and el["releases"] > 0
+        assert el["steps_per_s"] == pytest.approx(el["steps"] / el["t_final"])
+    from tetherlib.apps import bench_elastic
+    text = "\n".join(bench_elastic.lines(m, markdown=True))
+    assert text.count("| elastic |") == 2 and "elastic / rigid" in text

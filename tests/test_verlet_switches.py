@@ -87,16 +87,36 @@ def test_default_verlet_closes_the_energy_balance_over_whole_runs(zeta):
         assert r.dissipated[-1] > 1e-6 * r.energy_scale
 
 
-def test_smaller_step_from_the_first_slack_string_on():
-    p = tl.MAST_6.with_(tether="elastic")
+@pytest.mark.parametrize("zeta, hold", [(0.02, None), (0.0, 20.0), (0.02, 20.0)])
+def test_small_step_while_slack_and_for_the_hold_after(zeta, hold, monkeypatch):
+    # the step policy's own accounting: each step is h or h_slack long unless a switch or a joint
+    # cut it shorter, so the nominal lengths add up to at least the run. By default, and for an
+    # undamped tether whatever the hold (nothing takes the snaps' ringing out), the small step
+    # from the first slack string on; with a finite hold a damped tether returns to h once every
+    # string has been taut for the hold
+    if hold is not None:
+        monkeypatch.setattr(verlet, "SLACK_HOLD_DAMPING_TIMES", hold)
+    p = tl.MAST_6.with_(tether="elastic", damping_ratio=zeta)
     r = tl.simulate(p, 650.0)
     sys = tl.build_system(p)
     w = verlet.omega_max(sys)
+    h, h_slack = verlet.STEP_FRACTION / w, verlet.SLACK_STEP_FRACTION / w
+    st = r.stats
     t_slack, t_end = r.slack()["first_time"], r.t_final
     assert t_slack is not None and 0.0 < t_slack < t_end
-    # every step of length h before the first slack string, h_slack after, cuts aside
-    steps_min = t_slack * w / verlet.STEP_FRACTION + (t_end - t_slack) * w / verlet.SLACK_STEP_FRACTION
-    assert steps_min * 0.999 < r.stats["steps"] < 1.2 * steps_min
+    assert st["releases"] > 0 and st["snaps"] > 0
+    big, small = st["steps"] - st["small_steps"], st["small_steps"]
+    assert t_end <= big * h + small * h_slack < 1.2 * t_end
+    t_hold = verlet.new_clock(zeta, w)[verlet.CLOCK_HOLD]
+    if zeta == 0.0 or hold is None:
+        assert t_hold == np.inf
+        assert big * h == pytest.approx(t_slack, rel=1e-3)  # every step after the first slack is small
+    else:
+        assert t_hold == pytest.approx(hold / (zeta * w))
+        assert big * h > t_slack + t_hold  # back to h after the first slack
+        # the small steps cover the output samples that have a slack string
+        assert small * h_slack >= 0.9 * np.mean(r.slack_flags.any(axis=1)) * t_end
+        assert r.energy_drift < 1e-6
 
 
 def test_damping_work_booked_to_second_order():

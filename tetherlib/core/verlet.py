@@ -13,16 +13,31 @@ SHAKE on the positions with the gradient at the step's start, then the velocity 
 String damping is evaluated with the half-step velocity (explicit, first order in zeta h omega).
 
 The step is STEP_FRACTION / omega_max while every string is taut and SLACK_STEP_FRACTION /
-omega_max from the first slack string on (or ``max_step`` if smaller). The tension-only law
-has a kink at l = Lc, and a slack tether snaps taut and slack again many times: a step that
-straddles a switch has a local energy error of order h^2, not h^3, and these errors add up.
-Every step is therefore cut to end where a string switches on the step's own path (no step
-straddles a switch), and the smaller step keeps the remaining error (variable steps shift the
-shadow energy of the fast modes) at the 1e-6 that the energy balance is held to. Measured, N =
+omega_max while a string is slack and for a hold after the last slack string has gone taut again
+(or ``max_step`` if smaller). The tension-only law has a kink at l = Lc, and a slack tether snaps
+taut and slack again many times: a step that straddles a switch has a local energy error of order
+h^2, not h^3, and these errors add up. Every step is therefore cut to end where a string switches
+on the step's own path (no step straddles a switch), and the smaller step keeps the remaining
+error (cut steps are unequal, and a change of step shifts the shadow energy of the fast modes by
+order (h omega)^2 of their energy) at the 1e-6 that the energy balance is held to. Measured, N =
 101, S0 = 650 m, EA = 5e4 N, zeta = 0.02, whole run, |E + dissipated - E0| / (M n^2 L^2):
 8.9e-5 with neither (h = 0.5 / omega_max), 1.6e-5 with the cuts, 9.4e-7 with the cuts and h/2
 throughout, 3.6e-7 at h/4 throughout; switching from h to h/2 at the first slack 2.2e-6 (6.3e-6
-for S0 = 600 m), to h/4 (the default) 1.8e-7 (7.5e-7); zeta = 0: 3.7e-5 at h/2, 1.5e-6 at h/4.
+for S0 = 600 m), to h/4 1.8e-7 (7.5e-7); zeta = 0: 3.7e-5 at h/2, 1.5e-6 at h/4.
+
+The small step is needed while the snaps' fast ringing lasts, not for the rest of the run: with
+every string taut there are no switches to cut at, so the steps are equal again, and the one
+change of step back to h shifts the shadow energy by (h omega)^2 of what the fast modes still
+hold. The strings' Kelvin-Voigt damping is stiffness-proportional (c / k = 2 zeta / omega_s,
+omega_s = sqrt(k / mu) = omega_max / sqrt(2) on the interior strings), so a mode at omega loses its
+energy at the rate 2 zeta omega^2 / omega_s: 2.8 zeta omega_max for the fastest. The hold is
+SLACK_HOLD_DAMPING_TIMES / (zeta omega_max) (20 of them are 0.45 s at EA = 5e4 N, zeta = 0.02): e^-57 of the snap energy is
+left in the fastest modes, e^-14 at omega_max / 2, and the slower ones weigh (omega /
+omega_max)^2 less in the shift. An undamped tether (zeta = 0) keeps the small step from the
+first slack string on. The default hold is still infinite (the small step from the first slack
+string on: the policy the notebooks' stored results were computed with); the hold of 20 damping
+times is measured in ``docs/model.md`` section 11.5 and selected by setting
+``SLACK_HOLD_DAMPING_TIMES``.
 
 Crossings are located on the cubic Hermite interpolant of the step (positions and velocities at
 both ends) and the step is redone to end there; output samples are interpolated the same way.
@@ -53,6 +68,19 @@ from .system import ACC_DISSIPATED
 STEP_FRACTION = 0.5
 #: the step once a string has gone slack (module docstring: the energy error of the snaps)
 SLACK_STEP_FRACTION = 0.125
+#: how long the small step is kept after the last slack string has gone taut again, in damping
+#: times 1 / (zeta omega_max) of the strings' fastest axial modes (module docstring); an undamped
+#: tether (zeta = 0) keeps it for the rest of the run. The default, inf, keeps it from the first
+#: slack string on (the policy every stored number was computed with); 20 is the measured
+#: alternative of the module docstring (``docs/model.md`` 11.5), not yet the default
+SLACK_HOLD_DAMPING_TIMES = np.inf
+#: slots of the step policy's ``clock`` (``new_clock``)
+CLOCK_LAST_SLACK = 0
+CLOCK_HOLD = 1
+CLOCK_RELEASES = 2
+CLOCK_SNAPS = 3
+CLOCK_SMALL_STEPS = 4
+CLOCK_SIZE = 5
 #: a string whose squared length is this close to Lc^2 (relative) at a step's start is on its
 #: switch already: a cut ended there (SHAKE and round-off move it by less)
 SWITCH_TOL = 1e-10
@@ -66,6 +94,19 @@ def omega_max(sys):
         if sys.m[i] < m_min:
             m_min = sys.m[i]
     return 2.0 * math.sqrt(sys.k_axial / m_min)
+
+
+def new_clock(zeta: float, w_max: float, hold_damping_times: float | None = None) -> np.ndarray:
+    """The step policy's state for a run (``integrate_segment``) of a tether with damping ratio
+    ``zeta`` and fastest axial mode ``w_max`` (rad/s, ``omega_max``): no slack string yet, the
+    hold ``hold_damping_times`` (default ``SLACK_HOLD_DAMPING_TIMES``) / (zeta w_max) s (inf for
+    zeta = 0), and zero counts of releases (taut to slack), snaps (slack to taut) and small steps.
+    """
+    n_hold = SLACK_HOLD_DAMPING_TIMES if hold_damping_times is None else hold_damping_times
+    clock = np.zeros(CLOCK_SIZE)
+    clock[CLOCK_LAST_SLACK] = -np.inf
+    clock[CLOCK_HOLD] = n_hold / (zeta * w_max) if zeta * w_max > 0.0 else np.inf
+    return clock
 
 
 @njit(cache=True)
@@ -342,13 +383,18 @@ def _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0):
 
 
 @njit(cache=True)
-def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, out_Y, i_out, mon, out_mode):
+def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, out_Y, i_out, mon, out_mode,
+                      clock):
     """Integrate the elastic tether from (t0, Y0) (Hill frame) with the crawler on string k
-    until t_stop or a joint, with steps of h_nom (s), h_slack (s) from the first slack string on;
+    until t_stop or a joint, with steps of h_nom (s) while every string is taut and h_slack (s)
+    while a string is slack and for ``clock[CLOCK_HOLD]`` s after the last one (module docstring);
     same contract as ``tetherlib.core.integrator.integrate_segment`` (returns a ``Segment``,
-    whose step is the one the next segment continues with), monitor ``mon`` included: the first
-    slack string is where a step (cut at the switch) ends, marks are located on the step's
-    Hermite interpolant."""
+    whose step is h_nom), monitor ``mon`` included: the first slack string is where a step (cut
+    at the switch) ends, marks are located on the step's Hermite interpolant.
+
+    ``clock`` (CLOCK_SIZE,) carries the step policy's state from segment to segment (the last
+    time a string was slack, s; the hold, s) and counts the run's releases, snaps and small
+    steps (``new_clock``)."""
     M = sys.minv.shape[0]
     n = sys.n
     Lc = sys.Lc
@@ -374,10 +420,8 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     _to_inertial(Y0, M, n * t0, n, Q0, V0)
     diss0 = Y0[2 * M + drow, dcol] if rows > 2 * M else 0.0
     captured = sys.capture[0] >= 0
-    Yh = np.zeros_like(Y0)
-    Fh = np.zeros_like(Y0)
     if captured:
-        g_free, way = cc.free_measure(t0, Y0, sys, Fh)
+        g_free, way = cc.elastic_free_measure(Y0[:M], Y0[M:2 * M], sys)
         if g_free > 0.0:  # let go at once
             return Segment(way, t0, Y0.copy(), h_nom, i_out, 0, 2, 0, 0.0)
     forces(t0, Q0, V0, k, sys, A0, tmp, D0, taut0)
@@ -388,6 +432,8 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     n_steps = 0
     n_rhs = 1
     sig0 = 0.0
+    switched = False  # whether the last accepted step changed a string's state
+    slack_now = False
     if k > 0:
         sig0 = string_coordinate(Q0[k - 1, 0], Q0[k - 1, 1], Q0[k, 0], Q0[k, 1],
                                  Q0[M - 1, 0], Q0[M - 1, 1], sys, k)
@@ -396,10 +442,12 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
             return Segment(REACHED_T_STOP, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
         if n_steps >= max_steps:
             return Segment(FAIL_MAX_STEPS, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
-        h = min(h_nom, t_stop - t)
-        if h_nom > h_slack and _any_slack(taut0):
-            h_nom = h_slack  # from the first slack string on, for the rest of the run
-            h = min(h_nom, t_stop - t)
+        if n_steps == 0 or switched:  # the strings' states change only at a switch
+            slack_now = _any_slack(taut0)
+        if slack_now:
+            clock[CLOCK_LAST_SLACK] = t
+        small = slack_now or t - clock[CLOCK_LAST_SLACK] < clock[CLOCK_HOLD]
+        h = min(h_slack if small else h_nom, t_stop - t)
         w1, switched = _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp)
         n_rhs += 1
         if switched:
@@ -455,21 +503,25 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
                 out_Y[i_out, 2 * M:] = Y[2 * M:]
                 out_Y[i_out, 2 * M + drow, dcol] = diss0 + x * (diss1 - diss0)
             i_out += 1
-        # the step is accepted: (Q, V, A) becomes the new start
-        Q0[:, :] = Q
-        V0[:, :] = V
-        A0[:, :] = A
-        D0, D = D, D0  # swapped, not copied: D is rewritten by the next evaluation
+        if switched:
+            for j in range(M - 2):
+                if taut0[j] != taut[j]:
+                    clock[CLOCK_RELEASES if taut[j] == 0.0 else CLOCK_SNAPS] += 1.0
+        if small:
+            clock[CLOCK_SMALL_STEPS] += 1.0
+        # the step is accepted: (Q, V, A) becomes the new start; swapped, not copied (every
+        # entry of Q, V, A, D is rewritten by the next step)
+        Q0, Q = Q, Q0
+        V0, V = V, V0
+        A0, A = A, A0
+        D0, D = D, D0
         taut0, taut = taut, taut0
         diss0 = diss1
         t = t_new
         n_steps += 1
         if captured:  # let go at the first step end where it would slide away (step resolution)
-            _to_hill(Q0, V0, M, n * t, n, Yh)
-            if rows > 2 * M:
-                Yh[2 * M + drow, dcol] = diss0
-            g_free, way = cc.free_measure(t, Yh, sys, Fh)
-            n_rhs += 2
+            # in closed form, on the step's own frame: the measure needs only the two strings at J
+            g_free, way = cc.elastic_free_measure(Q0, V0, sys)
             if g_free > 0.0:
                 status = way
         if status != REACHED_T_STOP or t >= t_stop or n_steps >= max_steps:

@@ -67,9 +67,10 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     method : {"dop853", "verlet"} or None
         Integrator (``options.METHODS``): adaptive DOP853 (rtol, atol), or for the elastic
         tether fixed-step Störmer-Verlet/RATTLE (step ``verlet.STEP_FRACTION / omega_max``
-        while every string is taut, ``verlet.SLACK_STEP_FRACTION / omega_max`` from the first
-        slack string on, each step cut at slack/taut switches; ``max_step`` if smaller; rtol and
-        atol unused). None: ``options.default_method``.
+        while every string is taut, ``verlet.SLACK_STEP_FRACTION / omega_max`` while a string is
+        slack and for ``verlet.SLACK_HOLD_DAMPING_TIMES / (zeta omega_max)`` after (by default
+        infinite: from the first slack string on), each step cut at slack/taut switches;
+        ``max_step`` if smaller; rtol and atol unused). None: ``options.default_method``.
     marks : sequence of float or None
         Arc lengths from the mother (m, 0..L) whose first passage the integrator times on its
         dense output (``SimulationResult.time_to_reach``, ``.marks``); a joint needs no mark.
@@ -106,7 +107,7 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     ctl = control(sys, params, run["rtol"], run["atol"], run["max_step"], run["proj_tol"])
     method = opt.check_method(params, method)
     stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"], method,
-                                  budget_is_default=max_steps is None)
+                                  budget_is_default=max_steps is None, zeta=params.zeta or 0.0)
     Y0 = with_accumulators(run["Y"], sys)
     mon = stepper.mon = new_monitor(check_marks(params, marks) if run["k"] > 0 else ())
     with _SigintFlag() as flag:
@@ -120,6 +121,10 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     if eps:
         stepper.stats["roundoff"] = eps
     n = stepper.i_out
+    if method == "verlet":  # the step policy's counts (``verlet.new_clock``)
+        c = stepper.clock
+        stepper.stats.update(releases=int(c[verlet.CLOCK_RELEASES]), snaps=int(c[verlet.CLOCK_SNAPS]),
+                             small_steps=int(c[verlet.CLOCK_SMALL_STEPS]))
     if params.tether == "slack":
         stepper.stats.update(releases=int(mon[MON_N_RELEASE]), snaps=int(mon[MON_N_SNAP]),
                              pivots=int(mon[MON_N_PIVOT]))
@@ -328,7 +333,8 @@ class _CompiledIntegrator:
     chunks; chunking changes no number (the integrator restarts from the same state and step).
     """
 
-    def __init__(self, sys, ctl, grid, max_steps, progress, method="dop853", budget_is_default=False):
+    def __init__(self, sys, ctl, grid, max_steps, progress, method="dop853", budget_is_default=False,
+                 zeta=0.0):
         M = sys.minv.shape[0]
         self.method = method
         self.sys, self.ctl, self.grid, self.max_steps = sys, ctl, grid, max_steps
@@ -340,6 +346,7 @@ class _CompiledIntegrator:
             w = verlet.omega_max(sys)
             self.h = min(ctl.max_step, verlet.STEP_FRACTION / w)
             self.h_slack = min(ctl.max_step, verlet.SLACK_STEP_FRACTION / w)
+            self.clock = verlet.new_clock(zeta, w)
             if budget_is_default:  # joints and slack/taut switches split steps
                 self.max_steps = int(1.5 * grid[-1] / self.h_slack) + 10_000
         self.chunk = max(200, int(2_000_000 // M))
@@ -360,7 +367,8 @@ class _CompiledIntegrator:
             if self.method == "verlet":
                 seg = verlet.integrate_segment(t, Y, t_stop, self.h, self.h_slack, k, self.sys,
                                                min(self.chunk, left),
-                                               self.grid, self.out_Y, self.i_out, self.mon, self.out_mode)
+                                               self.grid, self.out_Y, self.i_out, self.mon, self.out_mode,
+                                               self.clock)
             else:
                 seg = ci.integrate_segment(t, Y, t_stop, self.h, k, self.sys, self.ctl,
                                            min(self.chunk, left), self.grid, self.out_Y, self.i_out, self.mon,
