@@ -66,8 +66,8 @@ def test_elastic_balance_closes_over_many_captures():
 
 
 def test_elastic_free_measure_is_the_slide_of_the_right_hand_side():
-    # the Verlet loop lets a captured crawler go on the closed form (the two strings at J);
-    # oracle: the relative acceleration along each string from the full constrained right-hand
+    # the closed form of the let-go measure (the two strings at J; not yet used by the Verlet
+    # loop, docs/model.md 11.5); oracle: the relative acceleration along each string from the full constrained right-hand
     # side of the crawler placed free on that string (``slide``), in the Hill frame, and the
     # same closed form on the Verlet step's non-rotating axes (only lengths and rates enter)
     from tetherlib.core import verlet
