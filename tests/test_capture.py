@@ -55,12 +55,14 @@ def test_a_capture_keeps_momenta_and_books_its_loss(tether):
 
 
 @pytest.mark.slow  # an elastic N = 101 run to 1640 s: 327 s under load (make test-all runs it)
-def test_elastic_balance_closes_over_many_captures():
-    # the 101-mass elastic tether folds at the subsatellite from ~1600 s and holds the crawler
-    # there again and again; every capture's loss and the dampers' work between them are booked
+def test_elastic_capture_in_a_fold_holds_and_the_balance_closes():
+    # the 101-mass elastic tether folds at the subsatellite from ~1600 s and catches the crawler
+    # there; with both strings at the joint slack nothing pulls it away, so it stays with the joint.
+    # A let-go test on round-off released and re-caught it dozens of times (>= 20 by 1640 s), and
+    # each merge booked a little energy: the whole S0 = 650 m run closed to 3.7e-6 (docs 11.5)
     p = tl.TetherParams(tether="elastic")
     r = tl.simulate(p, S0=650.0, t_end=1640.0, dt_out=1.0, progress=False)
-    assert len(r.captures) >= 20, len(r.captures)
+    assert 1 <= len(r.captures) <= 3, r.captures
     assert r.energy_drift < 1e-6, r.energy_drift
     assert r.angular_momentum_drift < 1e-6, r.angular_momentum_drift
     assert np.all(r.captures["energy_lost"] >= 0.0)

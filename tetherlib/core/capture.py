@@ -131,10 +131,11 @@ def elastic_free_measure(pos, vel, sys):
         forward = -F_J . e_{J+1} / m_J,    back = F_J . e_J / m_J    (m/s^2),
 
     what :func:`slide`'s two right-hand sides give (to round-off: ``test_capture``), at O(1)
-    cost instead of two O(N) right-hand sides and a change of frame per step of a capture. Not
-    used by the Verlet loop yet: where both strings at J are slack it is exactly 0 (the crawler
-    stays with J), where :func:`slide`'s round-off of either sign lets it go and captures it again
-    at once, so swapping it in changes the stored captures (``docs/model.md`` 11.5).
+    cost instead of two O(N) right-hand sides and a change of frame per step of a capture; the
+    Verlet loop uses it. Where both strings at J are slack it is exactly 0 (the crawler stays with
+    J), where :func:`slide`'s round-off of either sign let it go and captured it again at once:
+    hundreds of spurious captures per late phase, and an energy balance of 3.7e-6 instead of 2e-7
+    (``docs/model.md`` 11.5).
     Returns (largest measure, FREE_FORWARD or FREE_BACKWARD); > 0 lets it go.
     """
     N = sys.minv.shape[0] - 1

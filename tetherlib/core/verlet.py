@@ -420,10 +420,8 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     _to_inertial(Y0, M, n * t0, n, Q0, V0)
     diss0 = Y0[2 * M + drow, dcol] if rows > 2 * M else 0.0
     captured = sys.capture[0] >= 0
-    Yh = np.zeros_like(Y0)
-    Fh = np.zeros_like(Y0)
     if captured:
-        g_free, way = cc.free_measure(t0, Y0, sys, Fh)
+        g_free, way = cc.elastic_free_measure(Y0[:M], Y0[M:2 * M], sys)
         if g_free > 0.0:  # let go at once
             return Segment(way, t0, Y0.copy(), h_nom, i_out, 0, 2, 0, 0.0)
     forces(t0, Q0, V0, k, sys, A0, tmp, D0, taut0)
@@ -522,14 +520,10 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
         t = t_new
         n_steps += 1
         if captured:  # let go at the first step end where it would slide away (step resolution)
-            # (``capture.elastic_free_measure`` is the same measure in closed form, 60x cheaper, but
-            # exactly 0 where both strings at J are slack, where this one's round-off lets go;
-            # not swapped in: docs/model.md 11.5)
-            _to_hill(Q0, V0, M, n * t, n, Yh)
-            if rows > 2 * M:
-                Yh[2 * M + drow, dcol] = diss0
-            g_free, way = cc.free_measure(t, Yh, sys, Fh)
-            n_rhs += 2
+            # in closed form, on the step's own frame: the measure needs only the two strings at J
+            # (exactly 0 where both are slack: the crawler stays with J; the right-hand-side version's
+            # round-off of either sign let it go there and captured it again at once)
+            g_free, way = cc.elastic_free_measure(Q0, V0, sys)
             if g_free > 0.0:
                 status = way
         if status != REACHED_T_STOP or t >= t_stop or n_steps >= max_steps:
