@@ -33,8 +33,11 @@ from .system import ENV_AIR, ENV_ORBIT, GRAV_EXACT
 #: slots of ``System.orbit``
 ORB_A, ORB_E, ORB_NK, ORB_M0 = 0, 1, 2, 3
 #: slots of ``System.air``: centre and half-width of the altitude band of the density's fit (m),
-#: the central body's radius (m), the strings' drag per unit length and density, C_d d / 2 (m)
-AIR_HC, AIR_HW, AIR_RE, AIR_STRING = 0, 1, 2, 3
+#: the central body's radius (m), the strings' drag per unit length and density, C_d d / 2 (m),
+#: the altitude offset from the reference orbit up to which the density's series holds (m,
+#: ``tetherlib.model.system.series_reach``; beyond it the band's series itself)
+AIR_HC, AIR_HW, AIR_RE, AIR_STRING, AIR_REACH = 0, 1, 2, 3, 4
+AIR_SLOTS = 5
 
 
 @njit(cache=True)
@@ -106,12 +109,6 @@ def log_density(h, air, coef):
 
 
 @njit(cache=True)
-def density(h, air, coef):
-    """Air density (kg/m^3) at altitude h (m), exp of :func:`log_density`."""
-    return math.exp(log_density(h, air, coef))
-
-
-@njit(cache=True)
 def taylor(h_ref, air, coef):
     """ln rho at h_ref (m) and its Taylor coefficients there, (d^k ln rho / dh^k) / k! (m^-k) for
     k = 1 .. TAYLOR_TERMS (= 4; zeros beyond the band's ends, where the fit is held constant)."""
@@ -128,23 +125,26 @@ def taylor(h_ref, air, coef):
 
 
 @njit(cache=True)
-def _near_density(dh, t4, rho0):
-    # rho0 exp(q), q = ln rho(h_ref + dh) - ln rho(h_ref) by its Taylor series in dh (exact for a
-    # fit of degree <= 4: MSIS at 400 km takes 3), and exp(q) by its own: across a kilometre
-    # |q| < 0.02 and the series' error (q^7 / 5040) is below round-off; exp() beyond 0.1
-    q = dh * (t4[1] + dh * (t4[2] + dh * (t4[3] + dh * t4[4])))
-    if abs(q) > 0.1:
-        return rho0 * math.exp(q)
-    return rho0 * (1.0 + q * (1.0 + q * (0.5 + q * (1.0 / 6.0 + q * (1.0 / 24.0 + q * (1.0 / 120.0 + q / 720.0))))))
+def _density_series(t4):
+    # rho(h_ref + dh) / rho(h_ref) = exp(c1 dh + .. + c4 dh^4) = 1 + b1 dh + .. + b6 dh^6, from
+    # f' = q' f: k b_k = sum_i i c_i b_(k-i). One polynomial per body instead of the Taylor
+    # series of q and then of exp(q); where it holds (``AIR_REACH``) is measured per run
+    b0 = 1.0
+    c1, c2, c3, c4 = t4[1], t4[2], t4[3], t4[4]
+    b1 = c1 * b0
+    b2 = (c1 * b1 + 2.0 * c2 * b0) / 2.0
+    b3 = (c1 * b2 + 2.0 * c2 * b1 + 3.0 * c3 * b0) / 3.0
+    b4 = (c1 * b3 + 2.0 * c2 * b2 + 3.0 * c3 * b1 + 4.0 * c4 * b0) / 4.0
+    b5 = (c1 * b4 + 2.0 * c2 * b3 + 3.0 * c3 * b2 + 4.0 * c4 * b1) / 5.0
+    b6 = (c1 * b5 + 2.0 * c2 * b4 + 3.0 * c3 * b3 + 4.0 * c4 * b2) / 6.0
+    return b1, b2, b3, b4, b5, b6
 
 
 @njit(cache=True)
-def _altitude(X, Y, Z, r, h_ref):
-    # |R + rho| - r_earth = h_ref + X + (Y^2 + Z^2) / (r + X + |R + rho|): without cancellation
-    # and, for offsets ~1 km, with |R + rho| ~ r + X to (Y^2 + Z^2) / 2r ~ 0.1 m: an error of
-    # 1e-18 m in h; a sqrt less per body
-    s = Y * Y + Z * Z
-    return h_ref + X + s / (2.0 * (r + X) + s / (2.0 * (r + X)))
+def _offset(X, s, inv2r, invr):
+    # |R + rho| - |R| = X + s / (2 (r + X)) - ...  (s = Y^2 + Z^2) without cancellation; for
+    # offsets ~1 km the terms left out are ~s^2 / 8 r^3 and s X^2 / 2 r^3: ~1e-9 m; no division
+    return X + s * inv2r * (1.0 - X * invr)
 
 
 @njit(cache=True)
@@ -199,17 +199,48 @@ def applied(t, pos, vel, sys, out):
 
 
 @njit(cache=True)
+def _series(dh, b1, b2, b3, b4, b5, b6):
+    return 1.0 + dh * (b1 + dh * (b2 + dh * (b3 + dh * (b4 + dh * (b5 + dh * b6)))))
+
+
+@njit(cache=True, inline="never")
+def _far(h, air, coef):
+    return math.exp(log_density(h, air, coef))
+
+
+@njit(cache=True)
+def _rho(h_ref, dh, rho0, b1, b2, b3, b4, b5, b6, air, coef):
+    # rho0 times the series of ``_density_series`` within the reach where it holds;
+    # beyond it (tethers of many kilometres, fits of high degree) the band's own series
+    if abs(dh) > air[AIR_REACH]:
+        return _far(h_ref + dh, air, coef)
+    return rho0 * _series(dh, b1, b2, b3, b4, b5, b6)
+
+
+@njit(cache=True)
+def density_near(h_ref, dh, air, coef):
+    """Air density (kg/m^3) the drag kernel uses at altitude h_ref + dh (m) for a reference orbit
+    at altitude h_ref (m)."""
+    t4 = taylor(h_ref, air, coef)
+    b1, b2, b3, b4, b5, b6 = _density_series(t4)
+    return _rho(h_ref, dh, math.exp(t4[0]), b1, b2, b3, b4, b5, b6, air, coef)
+
+
+@njit(cache=True)
 def _drag(pos, vel, sys, out, r, rdot, w, exact):
     """Add the drag accelerations to ``out``; returns the drag's power (module docstring), W."""
     M = pos.shape[0]
     N = M - 1
     three = pos.shape[1] == 3
-    air, log_rho, cda, minv = sys.air, sys.air_rho, sys.cda, sys.minv
+    air, cda, minv = sys.air, sys.cda, sys.minv
     J = sys.capture[0]
-    power = 0.0
+    coef = sys.air_rho
     h_ref = r - air[AIR_RE]
-    t4 = taylor(h_ref, air, log_rho)
+    t4 = taylor(h_ref, air, coef)
     rho0 = math.exp(t4[0])
+    b1, b2, b3, b4, b5, b6 = _density_series(t4)
+    inv2r, invr = 0.5 / r, 1.0 / r
+    power = 0.0
     for i in range(M):
         if cda[i] == 0.0 or sys.m[i] == 0.0:
             continue
@@ -217,7 +248,8 @@ def _drag(pos, vel, sys, out, r, rdot, w, exact):
         Z = pos[i, 2] if three else 0.0
         ux, uy = _air_velocity(X, Y, vel[i, 0], vel[i, 1], r, rdot, w)
         uz = vel[i, 2] if three else 0.0
-        c = -cda[i] * _near_density(_altitude(X, Y, Z, r, 0.0), t4, rho0) * math.sqrt(ux * ux + uy * uy + uz * uz)
+        rho = _rho(h_ref, _offset(X, Y * Y + Z * Z, inv2r, invr), rho0, b1, b2, b3, b4, b5, b6, air, coef)
+        c = -cda[i] * rho * math.sqrt(ux * ux + uy * uy + uz * uz)
         b = J if (i == N and J >= 0) else i  # a captured crawler's drag acts on its joint's body
         out[b, 0] += c * ux * minv[b]
         out[b, 1] += c * uy * minv[b]
@@ -230,38 +262,50 @@ def _drag(pos, vel, sys, out, r, rdot, w, exact):
     cs = air[AIR_STRING]
     if cs == 0.0:
         return power
+    rw = r * w
+    reach = air[AIR_REACH]
+    # string j's force goes half to particle j - 1 and half to j: the previous string's half is
+    # carried in registers, so that each particle's row is written once
+    fxp, fyp, fzp = 0.0, 0.0, 0.0
     for j in range(1, N):
-        X = 0.5 * (pos[j, 0] + pos[j - 1, 0])
-        Y = 0.5 * (pos[j, 1] + pos[j - 1, 1])
-        Z = 0.5 * (pos[j, 2] + pos[j - 1, 2]) if three else 0.0
-        vx = 0.5 * (vel[j, 0] + vel[j - 1, 0])
-        vy = 0.5 * (vel[j, 1] + vel[j - 1, 1])
-        vz = 0.5 * (vel[j, 2] + vel[j - 1, 2]) if three else 0.0
-        ux, uy = _air_velocity(X, Y, vx, vy, r, rdot, w)
-        uz = vz
         dx = pos[j, 0] - pos[j - 1, 0]
         dy = pos[j, 1] - pos[j - 1, 1]
-        dz = pos[j, 2] - pos[j - 1, 2] if three else 0.0
+        X = pos[j - 1, 0] + 0.5 * dx  # the string's mid-point
+        Y = pos[j - 1, 1] + 0.5 * dy
+        vx = 0.5 * (vel[j, 0] + vel[j - 1, 0])
+        vy = 0.5 * (vel[j, 1] + vel[j - 1, 1])
+        if three:
+            dz = pos[j, 2] - pos[j - 1, 2]
+            Z = pos[j - 1, 2] + 0.5 * dz
+            vz = 0.5 * (vel[j, 2] + vel[j - 1, 2])
+        else:
+            dz, Z, vz = 0.0, 0.0, 0.0
+        ux, uy, uz = rdot + vx - w * Y, rw + vy + w * X, vz  # ``_air_velocity``
         l2 = dx * dx + dy * dy + dz * dz
-        if l2 == 0.0:
-            continue
         ud = ux * dx + uy * dy + uz * dz
         # l |u_n| = sqrt(l^2 |u|^2 - (u . d)^2): one square root for the length and the speed
         lun = math.sqrt(max(l2 * (ux * ux + uy * uy + uz * uz) - ud * ud, 0.0))
-        g = ud / l2
-        nx, ny, nz = ux - g * dx, uy - g * dy, uz - g * dz
-        c = -cs * lun * _near_density(_altitude(X, Y, Z, r, 0.0), t4, rho0)
-        fx, fy, fz = c * nx, c * ny, c * nz  # N on the string, half on each particle
-        a0, a1 = 0.5 * minv[j - 1], 0.5 * minv[j]
-        out[j - 1, 0] += fx * a0
-        out[j - 1, 1] += fy * a0
-        out[j, 0] += fx * a1
-        out[j, 1] += fy * a1
+        g = ud / l2 if l2 > 0.0 else 0.0
+        dh = _offset(X, Y * Y + Z * Z, inv2r, invr)
+        if abs(dh) <= reach:  # (the test in ``_rho``, written out: the hot loop stays lean)
+            rho = rho0 * _series(dh, b1, b2, b3, b4, b5, b6)
+        else:
+            rho = _far(h_ref + dh, air, coef)
+        c = -cs * lun * rho
+        fx, fy, fz = c * (ux - g * dx), c * (uy - g * dy), c * (uz - g * dz)  # N, normal to the string
+        a = 0.5 * minv[j - 1]
+        out[j - 1, 0] += (fxp + fx) * a
+        out[j - 1, 1] += (fyp + fy) * a
         if three:
-            out[j - 1, 2] += fz * a0
-            out[j, 2] += fz * a1
+            out[j - 1, 2] += (fzp + fz) * a
+        fxp, fyp, fzp = fx, fy, fz
         if exact:
             power += fx * ux + fy * uy + fz * uz
         else:
             power += fx * vx + fy * vy + fz * vz
+    a = 0.5 * minv[N - 1]
+    out[N - 1, 0] += fxp * a
+    out[N - 1, 1] += fyp * a
+    if three:
+        out[N - 1, 2] += fzp * a
     return power

@@ -5,6 +5,8 @@ lengths and work arrays are made.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..core import environment as environment_core
@@ -101,11 +103,45 @@ def orbit_elements(params: TetherParams) -> np.ndarray:
     return np.array([params.semi_major_axis, e, params.mean_motion, mean_anomaly(e, params.true_anomaly)])
 
 
+#: the relative error the drag kernel's density series may add to the band's fit: a hundredth
+#: of the fit's own error (``atmosphere.fit_band``), and at least 1e-10
+SERIES_TOL = 1e-10
+
+
+def series_reach(air: np.ndarray, coef: np.ndarray, length: float, fit_error: float = 0.0) -> float:
+    """Altitude offset (m) from the reference orbit within which the drag kernel's series of the
+    density holds to max(``SERIES_TOL``, fit_error / 100) of the band's fit, wherever the
+    reference is in the band.
+
+    The largest of length + 1 km halved until it holds (0: the fit's series for every body).
+    The series is a Taylor expansion about the reference altitude: fine across a kilometre of
+    tether, not across tens of kilometres of a high-degree fit.
+    """
+    centre, half = air[environment_core.AIR_HC], air[environment_core.AIR_HW]
+    h_refs = centre + half * np.linspace(-0.95, 0.95, 39)
+    tol = max(SERIES_TOL, 0.01 * fit_error)
+    trial = air.copy()
+    reach = float(length) + 1000.0
+    while reach > 1.0:
+        trial[environment_core.AIR_REACH] = np.inf
+        worst = 0.0
+        for h in h_refs:
+            for dh in np.linspace(-reach, reach, 21):
+                if abs(h + dh - centre) > half:  # beyond the band the fit is held constant
+                    continue
+                exact = math.exp(environment_core.log_density(h + dh, air, coef))
+                worst = max(worst, abs(environment_core.density_near(h, dh, trial, coef) / exact - 1.0))
+        if worst <= tol:
+            return reach
+        reach *= 0.5
+    return 0.0
+
+
 def environment(params: TetherParams) -> dict:
     """The ``System`` fields of the orbit and the air (``tetherlib.core.environment``)."""
     orbit = orbit_elements(params)
     bits = cs.ENV_ORBIT if params.eccentricity > 0.0 else 0
-    air = np.zeros(4)
+    air = np.zeros(environment_core.AIR_SLOTS)
     air_rho = np.zeros(1)
     cda = np.zeros(params.n_particles + 1)
     drag = params.drag
@@ -114,8 +150,9 @@ def environment(params: TetherParams) -> dict:
         fit = atmosphere.fit_band(params)
         bits |= cs.ENV_AIR
         cd = drag["drag_coefficient"]
-        air[:] = (fit.center, fit.half_width, params.r_earth, 0.5 * cd * drag["tether_diameter"])
+        air[:4] = (fit.center, fit.half_width, params.r_earth, 0.5 * cd * drag["tether_diameter"])
         air_rho = environment_core.density_blocks(fit.coef)
+        air[environment_core.AIR_REACH] = series_reach(air, air_rho, params.length, fit.max_error)
         cda[0] = 0.5 * cd * drag["area_mother"]
         cda[params.n_particles - 1] = 0.5 * cd * drag["area_sub"]
         cda[params.n_particles] = 0.5 * cd * drag["area_crawler"]

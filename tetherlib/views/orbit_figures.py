@@ -141,7 +141,7 @@ def plot_tether_shapes(runs: Mapping[str, tuple[SimulationResult, float]], ax=No
 def plot_crawler_drag(runs: Mapping[tuple[float, bool], SimulationResult], within: float = 100.0,
                       axes=None) -> Figure:
     """The crawler with and without drag: arc length (top; the first approach within ``within``
-    m of the end body as a dot) and the drag's power (bottom, W) against time; one colour per
+    m of the end body as a dot) and the power lost to drag (bottom, W) against time; one colour per
     start, drag solid, no air dashed.
 
     Parameters
@@ -168,7 +168,7 @@ def plot_crawler_drag(runs: Mapping[tuple[float, bool], SimulationResult], withi
     axes[0].invert_yaxis()
     axes[0].set(ylabel="s (m from the mother)",
                 title=f"The paper's runs with and without drag (dots: first within {within:g} m of the end body)")
-    axes[1].set(xlabel="t (s)", ylabel="drag's power (W)")
+    axes[1].set(xlabel="t (s)", ylabel="power lost to drag (W)")
     axes[0].legend(**_OUTSIDE)
     if axes[1].lines:
         axes[1].legend(**_OUTSIDE)
@@ -205,7 +205,7 @@ def plot_orbit_run(result: SimulationResult, classical: tuple[np.ndarray, np.nda
     """One run on an eccentric orbit and/or in air: the end-to-end pitch (top, deg, from the
     local vertical of the centre of mass) with the drag-free classical libration equation of
     the rigid dumbbell (dashed) and the straight rigid tether's tilt under drag on a circular
-    orbit (dotted), and the altitude of the reference orbit (bottom, km) with the drag's power
+    orbit (dotted), and the altitude of the reference orbit (bottom, km) with the power lost to drag
     (W, right axis): the explorer's figure.
 
     Parameters
@@ -238,5 +238,5 @@ def plot_orbit_run(result: SimulationResult, classical: tuple[np.ndarray, np.nda
         t, w = result.t[keep], result.drag_work[keep]
         twin = axes[1].twinx()
         twin.plot(t, -np.gradient(w, t), color=run_color(3), lw=1.0)
-        twin.set_ylabel("drag's power (W)", color=run_color(3))
+        twin.set_ylabel("power lost to drag (W)", color=run_color(3))
     return finish(fig)
