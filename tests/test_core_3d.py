@@ -276,8 +276,15 @@ def test_turned_state_is_the_oracles_straight_start_and_on_the_constraints():
     Y_db, k_db = _start_101(p, 655.0, 0.1, 0.2, 0.3 * n, -0.2 * n)
     assert k_db == k and np.max(np.abs(Y - Y_db)) < 1e-12
     assert residual(Y, k, build_system(p, dims=3)) < 1e-10
-    with pytest.raises(ValueError, match="on joint"):
-        turned_state(p, 600.0, 0.1, 0.2)
+    # on a joint: the string the crawler's acceleration points into, as the planar start
+    import tetherlib as tl
+    Yj, kj = turned_state(p, 600.0, 0.0, 0.0)
+    planar = tl.simulate(p, 600.0, t_end=50.0, dt_out=10.0)
+    turned = tl.simulate(p, None, initial=(Yj, kj), t_end=50.0, dt_out=10.0)
+    assert kj in (6, 7) and turned.k[0] == planar.k[0]
+    assert np.max(np.abs(turned.Y[:, :, :2] - planar.Y)) < 1e-9 and np.all(turned.Y[:, :, 2] == 0.0)
+    Yr, kr = turned_state(p, 600.0, 0.1, 0.2)
+    assert residual(Yr, kr, build_system(p, dims=3)) < 1e-10
     with pytest.raises(ValueError, match="rigid tether"):
         turned_state(p.with_(tether="elastic"), 655.0, 0.1, 0.2)
 

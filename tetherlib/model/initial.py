@@ -66,7 +66,9 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     params : TetherParams
         A rigid tether without drive (the models built in 3D so far).
     S0 : float or None
-        The crawler's arc length from the mother, m (not on a joint); None: no crawler.
+        The crawler's arc length from the mother, m; None: no crawler. On a joint it starts on the
+        string its acceleration points into (``starting_string``, as the planar start); at an end
+        body that holds it, ValueError.
     pitch, roll : float
         rad (|roll| < pi/2).
     pitch_rate, roll_rate : float
@@ -85,12 +87,6 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     N, Lc = params.n_particles, params.string_length
     s = np.append(np.arange(N) * Lc, 0.0 if S0 is None else check_s0(params, S0))
     m = np.append(np.asarray(params.tether_masses, dtype=float), 0.0 if S0 is None else params.m_crawler)
-    k0 = 0
-    if S0 is not None:
-        j = round(S0 / Lc)
-        if abs(S0 - j * Lc) <= 1e-9 * Lc:
-            raise ValueError(f"S0={S0!r} m is on joint {j}; a turned start puts the crawler inside a string")
-        k0 = min(int(S0 // Lc) + 1, N - 1)
     h = float(np.dot(m, s) / m.sum()) - s
     cp, sp, ct, st = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
     e = np.array([cp * ct, cp * st, sp])
@@ -98,6 +94,13 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     Y = np.vstack([h[:, None] * e, h[:, None] * de])
     if S0 is None:
         Y[N] = Y[2 * N + 1] = 0.0
+        return Y, 0
+    # on a joint (the paper's 600 and 650 m are joints of every N it uses) the crawler starts on
+    # the string its acceleration points into, as the planar start does
+    k0, joined = starting_string(params, float(S0), Y)
+    if joined is not None:
+        raise ValueError(f"S0={S0!r} m is at the {joined}, which holds the crawler at t = 0: "
+                         f"nothing to run; start it inside the tether")
     return Y, k0
 
 
@@ -173,7 +176,7 @@ def starting_string(params: TetherParams, S0: float, Y: np.ndarray) -> tuple[int
         # a speed drive leaves the joint the way it drives (its acceleration at t = 0 may be 0)
         ahead = params.drive_speed > 0.0
         return min(max(j + 1 if ahead else j, 1), N - 1), None
-    sys = build_system(params, S0=S0)
+    sys = build_system(params, S0=S0, dims=Y.shape[1])  # its work arrays sized for Y's columns
     if j == 0:
         return 1, ("mother" if along_string_accel(sys, Y, 1) < 0.0 else None)
     if j == N - 1:
