@@ -13,7 +13,10 @@
 - the orbit and the air's figures (:mod:`.orbit_figures`) and explorer :func:`orbit_explorer`;
 - explorers: :func:`s0_n_explorer`, :func:`full_explorer`, :func:`study_explorer`
   (:mod:`.widgets`), built on :class:`Explorer` (:mod:`.explorer`);
-- :func:`about` for a notebook's About cell.
+- :func:`about` for a notebook's About cell;
+- the interactive 3D view and the out-of-plane explorer, imported on their own so that plotly
+  loads only where they are used: ``from tetherlib.views import view3d``,
+  ``view3d.out_of_plane_explorer()``, ``view3d.tether_figure_3d(result)`` (:mod:`.view3d`).
 """
 from .about import about, versions
 from .elastic_figures import (plot_divergence, plot_energy_budget, plot_rigid_limit, plot_slack_map,

@@ -1,0 +1,256 @@
+"""The interactive 3D view of a run and the out-of-plane explorer (notebook 17, issue 18).
+
+Why plotly's ``FigureWidget``: it is an ipywidget (built on anywidget) whose JavaScript,
+plotly.js with its WebGL ``scatter3d``, ships inside the plotly wheel and reaches the page
+through the widget's comm, so it draws with no network at all, in JupyterLab and in Voila alike
+(both load the anywidget front end from the installed lab extension). It is the most used and
+most kept of the 3D widget libraries (pythreejs and ipyvolume have had no release for years; k3d
+needs its own lab extension and draws meshes rather than labelled axes). Its traces can be
+changed in place, so the time slider moves the tether without rebuilding the figure.
+
+The axes are the Hill frame of the reference orbit: X radially outward, Y the flight direction,
+Z = X x Y the orbit normal (cross-track), all in m and drawn to one scale.
+"""
+from __future__ import annotations
+
+import html
+import math
+
+import ipywidgets as W
+import numpy as np
+import plotly.graph_objects as go
+from matplotlib.colors import to_hex
+
+from ..model.declare import PARAM
+from ..model.initial import turned_state
+from ..model.outputs import plain_message
+from ..model.params import MAST, TetherParams
+from ..model.result import SimulationError, SimulationResult
+from ..model.simulate import simulate
+from .explorer import HINT, status_html
+from .style import BODY_COLORS
+from .widgets import N_OPTIONS
+
+#: largest |pitch| and |roll| the explorer starts from, degrees (|roll| < 90 for the turned start)
+MAX_ANGLE_DEG = 80.0
+#: the crawler is moved this far (m) toward the subsatellite when S0 is on a joint: a turned
+#: start needs it inside a string (:func:`tetherlib.model.initial.turned_state`)
+JOINT_NUDGE = 0.01
+#: the traces of :func:`tether_figure_3d`, in order
+TRACES = ("tether", "end bodies", "crawler", "subsatellite path", "crawler path")
+_STYLE = {"description_width": "initial"}
+
+
+def _axes_ranges(P: np.ndarray, L: float) -> list[list[float]]:
+    """Per axis [lo, hi] over every body and time (m), each at least 2% of L wide."""
+    lo, hi = P.min(axis=(0, 1)), P.max(axis=(0, 1))
+    mid, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, 0.01 * L) * 1.05
+    return [[float(m - h), float(m + h)] for m, h in zip(mid, half)]
+
+
+def _positions(result: SimulationResult) -> np.ndarray:
+    """Hill positions (n, M, 3), m; Z = 0 for a planar run."""
+    P = result.positions
+    return P if P.shape[2] == 3 else np.concatenate([P, np.zeros(P.shape[:2] + (1,))], axis=2)
+
+
+def fill_figure(fig: go.FigureWidget, result: SimulationResult, frame: int = -1) -> None:
+    """Put ``result`` into a figure of :func:`tether_figure_3d` (its paths and axes ranges), at
+    output index ``frame``; the widget stays the same (no new view in the page)."""
+    P = _positions(result)
+    N = result.params.n_particles
+    ranges = _axes_ranges(P, result.params.length)
+    with fig.batch_update():
+        for name, idx in (("subsatellite path", N - 1), ("crawler path", N)):
+            tr = fig.data[TRACES.index(name)]
+            tr.x, tr.y, tr.z = P[:, idx, 0], P[:, idx, 1], P[:, idx, 2]
+            tr.visible = name != "crawler path" or result.S0 is not None
+        for axis, r in zip(("xaxis", "yaxis", "zaxis"), ranges):
+            fig.layout.scene[axis].range = r
+        show_frame(fig, result, frame)
+
+
+def show_frame(fig: go.FigureWidget, result: SimulationResult, frame: int) -> None:
+    """Move the tether, its end bodies and the crawler of ``fig`` to output index ``frame`` of
+    ``result`` (negative: from the end), and put that time (s) into the title."""
+    P = _positions(result)
+    i = int(frame) % P.shape[0]
+    N = result.params.n_particles
+    crawler = P[i, N:N + 1] if result.S0 is not None else np.zeros((0, 3))
+    with fig.batch_update():
+        for trace, pts in zip(fig.data[:3], (P[i, :N], P[i, [0, N - 1]], crawler)):
+            trace.x, trace.y, trace.z = pts[:, 0], pts[:, 1], pts[:, 2]
+        fig.layout.title.text = (f"t = {result.t[i]:.0f} s, N = {N}" +
+                                 (f", crawler at s = {result.s[i]:.1f} m" if result.S0 is not None else ""))
+
+
+def tether_figure_3d(result: SimulationResult, frame: int = -1) -> go.FigureWidget:
+    """The tether of ``result`` in 3D at output index ``frame``: its particles as a line with
+    markers, the mother and subsatellite, the crawler, and the paths of the subsatellite and the
+    crawler over the run, in the Hill frame to one scale (``aspectmode="data"``).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A 3D run (a planar one is drawn at Z = 0).
+    frame : int
+        Output index to draw (negative: from the end); :func:`show_frame` moves it later.
+
+    Returns
+    -------
+    plotly.graph_objects.FigureWidget
+        Traces in the order of :data:`TRACES`; axes X radial (m), Y along-track (m), Z
+        cross-track (m, the orbit normal).
+    """
+    c = {body: to_hex(color) for body, color in BODY_COLORS.items()}
+    marker = {"size": 3, "color": "#555555"}
+    fig = go.FigureWidget(data=[
+        go.Scatter3d(name="tether", mode="lines+markers", line={"color": "#555555", "width": 4}, marker=marker),
+        go.Scatter3d(name="mother, subsatellite", mode="markers", text=["mother", "subsatellite"],
+                     marker={"size": 7, "color": [c["mother"], c["subsatellite"]]}),
+        go.Scatter3d(name="crawler", mode="markers", marker={"size": 6, "color": c["crawler"], "symbol": "diamond"}),
+        go.Scatter3d(name="subsatellite path", mode="lines", line={"color": c["subsatellite"], "width": 1}),
+        go.Scatter3d(name="crawler path", mode="lines", line={"color": c["crawler"], "width": 1}),
+    ], layout=go.Layout(
+        template="plotly_white", height=560, width=760, margin={"l": 0, "r": 0, "t": 40, "b": 0},
+        legend={"x": 0.0, "y": 0.95}, uirevision="keep the camera",
+        scene={"aspectmode": "data", "camera": {"eye": {"x": 1.6, "y": 1.2, "z": 0.8}},
+               "xaxis": {"title": {"text": "X radial (m)"}},
+               "yaxis": {"title": {"text": "Y along-track (m)"}},
+               "zaxis": {"title": {"text": "Z cross-track (m, orbit normal)"}}}))
+    fill_figure(fig, result, frame)
+    return fig
+
+
+def check_start(params: TetherParams, S0: float, N: int, pitch_deg: float, roll_deg: float) -> TetherParams:
+    """``params`` with N particles, after checking the explorer's settings; ValueError naming
+    the setting, its value and the allowed range."""
+    lo, hi = int(PARAM["n_particles"].low), 1001
+    if not (isinstance(N, (int, np.integer)) and lo <= N <= hi):
+        raise ValueError(f"N = {N!r} is outside the allowed range {lo} <= N <= {hi} (the explorer's largest)")
+    for name, v in (("pitch", pitch_deg), ("roll", roll_deg)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and abs(v) <= MAX_ANGLE_DEG):
+            raise ValueError(f"{name} = {v!r} deg is outside the allowed range "
+                             f"-{MAX_ANGLE_DEG:g} <= {name} <= {MAX_ANGLE_DEG:g} deg")
+    p = params.with_(n_particles=int(N))
+    if not (isinstance(S0, (int, float)) and 0.0 < S0 < p.length):
+        raise ValueError(f"S0 = {S0!r} m is outside the allowed range 0 < S0 < L = {p.length:g} m")
+    return p
+
+
+def start_s0(params: TetherParams, S0: float) -> float:
+    """S0 (m), moved :data:`JOINT_NUDGE` toward the subsatellite if it is on a joint."""
+    Lc = params.string_length
+    return S0 + JOINT_NUDGE if abs(S0 - round(S0 / Lc) * Lc) <= 1e-9 * Lc else float(S0)
+
+
+class OutOfPlaneExplorer(W.VBox):
+    """S0, N, pitch and roll, a Run button, the 3D view and a time slider
+    (:func:`out_of_plane_explorer`).
+
+    Attributes
+    ----------
+    controls : dict of widgets (``S0``, ``N``, ``pitch``, ``roll``); run_button : ipywidgets.Button;
+    status : ipywidgets.HTML; figure : FigureWidget or None (until a first run); time : ipywidgets.IntSlider
+    (output index, its readout the time in s beside it); result : SimulationResult or None
+    """
+
+    def __init__(self, params: TetherParams, S0: float, N: int, pitch_deg: float, roll_deg: float,
+                 t_end: float, dt_out: float, run: bool = True):
+        self.params, self.t_end, self.dt_out = params, float(t_end), float(dt_out)
+        self.result: SimulationResult | None = None
+        self.figure: go.FigureWidget | None = None
+        self.controls = {
+            "S0": W.FloatText(value=S0, description="S0 (m)", style=_STYLE, layout=W.Layout(width="150px")),
+            "N": W.Dropdown(options=sorted(set(N_OPTIONS) | {N}), value=N, description="N", style=_STYLE,
+                            layout=W.Layout(width="110px")),
+            "pitch": W.FloatText(value=pitch_deg, description="pitch (deg)", style=_STYLE, layout=W.Layout(width="150px")),
+            "roll": W.FloatText(value=roll_deg, description="roll (deg)", style=_STYLE, layout=W.Layout(width="150px")),
+        }
+        self.run_button = W.Button(description="Run", button_style="primary")
+        self.run_button.on_click(lambda _b: self.run())
+        self.status = W.HTML()
+        self.time = W.IntSlider(value=0, min=0, max=0, description="output", style=_STYLE,
+                                continuous_update=True, readout=False, layout=W.Layout(width="500px"))
+        self.time_label = W.Label()
+        self.time.observe(self._moved, names="value")
+        self.view = W.Box()
+        super().__init__([W.HBox(list(self.controls.values()) + [self.run_button], layout=W.Layout(flex_flow="row wrap")),
+                          self.status, self.view, W.HBox([self.time, self.time_label])])
+        if run:
+            self.run()
+
+    def _moved(self, change) -> None:
+        if self.result is not None and self.figure is not None:
+            show_frame(self.figure, self.result, change["new"])
+            self.time_label.value = f"t = {self.result.t[change['new']]:.0f} s"
+
+    def run(self) -> None:
+        """Simulate the controls' setting and show it (an invalid setting: its message only)."""
+        v = {k: w.value for k, w in self.controls.items()}
+        self.status.value = "<i>simulating...</i>"
+        try:
+            p = check_start(self.params, v["S0"], v["N"], v["pitch"], v["roll"])
+        except ValueError as err:
+            self.status.value = f"<b>not run</b>: invalid setting: {html.escape(plain_message(err))}"
+            return
+        s0 = start_s0(p, float(v["S0"]))
+        initial = turned_state(p, s0, math.radians(v["pitch"]), math.radians(v["roll"]))
+        try:
+            result, error = simulate(p, None, initial=initial, t_end=self.t_end, dt_out=self.dt_out), None
+        except SimulationError as err:
+            result, error = err.result, str(err)
+        if result is None:
+            self.status.value = status_html(None, error)
+            return
+        self.result = result
+        if self.figure is None:
+            self.figure = tether_figure_3d(result, 0)
+            self.view.children = (self.figure,)
+        else:
+            fill_figure(self.figure, result, 0)
+        with self.time.hold_trait_notifications():
+            self.time.max, self.time.value = result.t.size - 1, 0
+        self.time_label.value = f"t = {result.t[0]:.0f} s"
+        nudged = f" (S0 = {v['S0']:g} m is on a joint: the crawler starts {100 * JOINT_NUDGE:g} cm beyond it)" \
+            if s0 != v["S0"] else ""
+        self.status.value = status_html(result, error) + html.escape(nudged)
+
+    def _repr_mimebundle_(self, **kwargs):
+        bundle = super()._repr_mimebundle_(**kwargs)
+        bundle["text/plain"] = HINT
+        bundle["text/html"] = f"<p><i>{html.escape(HINT)}</i></p>"
+        return bundle
+
+
+def out_of_plane_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int = 21, pitch_deg: float = 0.0,
+                          roll_deg: float = 5.0, t_end: float = 8000.0, dt_out: float = 20.0,
+                          run: bool = True) -> OutOfPlaneExplorer:
+    """The rigid tether with a free crawler started straight, turned by pitch and roll and
+    turning with the orbit (:func:`tetherlib.model.initial.turned_state`), in 3D: fields for S0,
+    N, the pitch and the roll, a Run button, the view of :func:`tether_figure_3d` and a time
+    slider over the run's outputs. An invalid setting shows its message (the setting, its value,
+    the allowed range) and runs nothing.
+
+    Parameters
+    ----------
+    params : TetherParams
+        The system (rigid, no drive); N is replaced by the control's.
+    S0 : float
+        The crawler's start, m from the mother (on a joint: :data:`JOINT_NUDGE` beyond it).
+    N : int
+        Number of particles (one of ``N_OPTIONS``, added if missing).
+    pitch_deg, roll_deg : float
+        Initial in-plane (toward the flight direction) and out-of-plane (toward +Z) tilt, degrees.
+    t_end : float
+        Longest run, s (it ends earlier when the crawler reaches an end body).
+    dt_out : float
+        Output spacing, s.
+    run : bool
+        Simulate and draw at construction.
+
+    Returns
+    -------
+    OutOfPlaneExplorer
+    """
+    return OutOfPlaneExplorer(params, S0, N, pitch_deg, roll_deg, t_end, dt_out, run=run)
