@@ -35,7 +35,9 @@ def test_traces_hold_the_runs_coordinates_and_show_frame_moves_them(run3d):
     np.testing.assert_array_equal(_xyz(ends), P[3, [0, 20]])
     np.testing.assert_array_equal(_xyz(crawler), P[3, 21:22])
     np.testing.assert_array_equal(_xyz(fig.data[view3d.TRACES.index("subsatellite path")]), P[:, 20])
-    assert fig.layout.scene.aspectmode == "data"
+    spans = [fig.layout.scene[a].range[1] - fig.layout.scene[a].range[0] for a in ("xaxis", "yaxis", "zaxis")]
+    ratio = fig.layout.scene.aspectratio
+    np.testing.assert_allclose([ratio.x, ratio.y, ratio.z], np.array(spans) / max(spans))  # one scale
     assert "radial" in fig.layout.scene.xaxis.title.text and "(m" in fig.layout.scene.xaxis.title.text
     assert "orbit normal" in fig.layout.scene.zaxis.title.text
     for axis, k in zip(("xaxis", "yaxis", "zaxis"), range(3)):  # every body at every time is inside

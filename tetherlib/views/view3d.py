@@ -42,9 +42,9 @@ _STYLE = {"description_width": "initial"}
 
 
 def _axes_ranges(P: np.ndarray, L: float) -> list[list[float]]:
-    """Per axis [lo, hi] over every body and time (m), each at least 2% of L wide."""
+    """Per axis [lo, hi] over every body and time (m), each at least 10% of L wide (readable ticks)."""
     lo, hi = P.min(axis=(0, 1)), P.max(axis=(0, 1))
-    mid, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, 0.01 * L) * 1.05
+    mid, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, 0.05 * L) * 1.05
     return [[float(m - h), float(m + h)] for m, h in zip(mid, half)]
 
 
@@ -67,6 +67,10 @@ def fill_figure(fig: go.FigureWidget, result: SimulationResult, frame: int = -1)
             tr.visible = name != "crawler path" or result.S0 is not None
         for axis, r in zip(("xaxis", "yaxis", "zaxis"), ranges):
             fig.layout.scene[axis].range = r
+        # one scale on all three axes, the longest 1 (plotly's "data" mode scales them to a
+        # geometric mean of 1, which puts a long thin tether's ends behind the camera)
+        spans = [r[1] - r[0] for r in ranges]
+        fig.layout.scene.aspectratio = {a: s / max(spans) for a, s in zip("xyz", spans)}
         show_frame(fig, result, frame)
 
 
@@ -87,7 +91,8 @@ def show_frame(fig: go.FigureWidget, result: SimulationResult, frame: int) -> No
 def tether_figure_3d(result: SimulationResult, frame: int = -1) -> go.FigureWidget:
     """The tether of ``result`` in 3D at output index ``frame``: its particles as a line with
     markers, the mother and subsatellite, the crawler, and the paths of the subsatellite and the
-    crawler over the run, in the Hill frame to one scale (``aspectmode="data"``).
+    crawler over the run, in the Hill frame to one scale (the aspect ratios those of the axes'
+    ranges, which hold every body at every output time).
 
     Parameters
     ----------
@@ -112,9 +117,10 @@ def tether_figure_3d(result: SimulationResult, frame: int = -1) -> go.FigureWidg
         go.Scatter3d(name="subsatellite path", mode="lines", line={"color": c["subsatellite"], "width": 1}),
         go.Scatter3d(name="crawler path", mode="lines", line={"color": c["crawler"], "width": 1}),
     ], layout=go.Layout(
-        template="plotly_white", height=560, width=760, margin={"l": 0, "r": 0, "t": 40, "b": 0},
+        template="plotly_white", height=640, width=760, margin={"l": 0, "r": 0, "t": 40, "b": 0},
         legend={"x": 0.0, "y": 0.95}, uirevision="keep the camera",
-        scene={"aspectmode": "data", "camera": {"eye": {"x": 1.6, "y": 1.2, "z": 0.8}},
+        scene={"aspectmode": "manual",  # radially outward up the page (the mother on top), as in the paper
+               "camera": {"up": {"x": 1, "y": 0, "z": 0}, "eye": {"x": 0.2, "y": 1.3, "z": 0.9}},
                "xaxis": {"title": {"text": "X radial (m)"}},
                "yaxis": {"title": {"text": "Y along-track (m)"}},
                "zaxis": {"title": {"text": "Z cross-track (m, orbit normal)"}}}))
