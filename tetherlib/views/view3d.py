@@ -2,11 +2,11 @@
 
 Why plotly's ``FigureWidget``: it is an ipywidget (built on anywidget) whose JavaScript,
 plotly.js with its WebGL ``scatter3d``, ships inside the plotly wheel and reaches the page
-through the widget's comm, so it draws with no network at all, in JupyterLab and in Voila alike
-(both load the anywidget front end from the installed lab extension). It is the most used and
-most kept of the 3D widget libraries (pythreejs and ipyvolume have had no release for years; k3d
-needs its own lab extension and draws meshes rather than labelled axes). Its traces can be
-changed in place, so the time slider moves the tether without rebuilding the figure.
+through the widget's comm and the installed lab extension, so it draws with no network at all
+(``tests/browser/test_view3d_lab.py`` checks that in JupyterLab in Chromium; Voila loads the same
+lab extensions, but the app does not show this view yet and that route is untested). plotly is
+widely used and actively released; its traces can be changed in place, so the time slider
+moves the tether without rebuilding the figure, and its 3D scene has labelled axes with units.
 
 The axes are the Hill frame of the reference orbit: X radially outward, Y the flight direction,
 Z = X x Y the orbit normal (cross-track), all in m and drawn to one scale.
