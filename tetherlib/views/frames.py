@@ -46,8 +46,8 @@ def x_stretch(results: SimulationResult | Mapping[str, SimulationResult], target
     if not target > 0:
         raise ValueError(f"target={target!r} must be > 0")
     runs = list(results.values()) if isinstance(results, Mapping) else [results]
-    pts = np.concatenate([r.orbiting.reshape(-1, 2) if bodies is None else
-                          np.concatenate([r.body(b) for b in bodies]) for r in runs])
+    pts = np.concatenate([r.orbiting[..., :2].reshape(-1, 2) if bodies is None else  # x, z (3D: not the normal)
+                          np.concatenate([r.body(b)[:, :2] for b in bodies]) for r in runs])
     width = max(float(np.ptp(pts[:, 0])), 1e-9)
     return min(nice_floor(max(target * float(np.ptp(pts[:, 1])) / width, 1.0)), 1e4)
 
