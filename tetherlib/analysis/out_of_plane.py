@@ -18,6 +18,7 @@ import numpy as np
 from ..model.initial import starting_string, straight_state, turned_state
 from ..model.params import TetherParams
 from ..model.result import SimulationResult
+from ..model.roundoff import perturbation
 from ..model.simulate import simulate
 from . import dumbbell3d as db
 
@@ -33,7 +34,9 @@ def rolled_start(params: TetherParams, S0: float | None, roll: float, pitch: flo
     acceleration points). A rigid turn at rest in the rotating frame scales every along-tether
     acceleration of the straight tether by the same factor 4 cos^2(roll) - 1 (the linear field
     n^2 (3X, 0, -Z) along e), so that choice does not depend on the roll for |roll| < 60 deg;
-    larger rolls are refused.
+    larger rolls are refused. Under ``TETHERLIB_ROUNDOFF`` (``model.roundoff``, the nbval check of
+    printed digits) the crawler starts at S0 (1 + eps), as ``simulate(params, S0)`` starts it, so
+    that a rolled run is perturbed as a planar one is and a 0-degree start stays the planar run.
 
     Parameters
     ----------
@@ -58,6 +61,9 @@ def rolled_start(params: TetherParams, S0: float | None, roll: float, pitch: flo
                          f"4 cos^2(roll) - 1 n^2 h keeps its sign)")
     if S0 is None:
         return turned_state(params, None, pitch, roll, pitch_rate, roll_rate)
+    eps = perturbation()
+    if eps and 0.0 < float(S0) < params.length:
+        S0 = float(S0) * (1.0 + eps)
     Lc = params.string_length
     j = round(float(S0) / Lc)
     if abs(float(S0) - j * Lc) > 1e-9 * Lc:
@@ -168,7 +174,8 @@ def transit_row(result: SimulationResult, roll: float, within: float = 100.0) ->
     Returns
     -------
     dict
-        ``roll`` (rad); ``first_crossing`` (s, or None), ``crossings`` (count); ``t_within``
+        ``roll`` (rad); ``first_crossing`` (s, or None), ``crossings`` (joints crossed before
+        ``t_within``, or over the whole run if it never gets there); ``t_within``
         (first time within ``within`` m of the end body it heads for, s, or None); ``heading``;
         ``first_compression`` (first time a string tension turns negative, s, located on the dense
         output, or None) and its string; ``min_tension`` (N, over the samples up to
@@ -179,7 +186,7 @@ def transit_row(result: SimulationResult, roll: float, within: float = 100.0) ->
     sl = result.slack()
     upto = result.t <= (t_w if t_w is not None else result.t_final)
     cr = result.crossings["t"]
-    return {"roll": float(roll), "first_crossing": float(cr[0]) if cr.size else None, "crossings": int(cr.size),
+    return {"roll": float(roll), "first_crossing": float(cr[0]) if cr.size else None, "crossings": int(np.sum(cr < (t_w if t_w is not None else np.inf))),
             "t_within": t_w, "heading": result.heading, "first_compression": sl["first_time"],
             "compression_string": sl["first_string"],
             "min_tension": float(result.tension[upto].min()) if result.tension.size else float("nan"),
