@@ -9,6 +9,7 @@ bounding box (what a notebook's inline image is cropped to, ``bbox_inches="tight
 """
 import inspect
 import itertools
+import math
 
 import matplotlib
 
@@ -36,10 +37,13 @@ from tetherlib.analysis import ensemble as ens  # noqa: E402
 from tetherlib.analysis import orbit_closed_forms as ocf  # noqa: E402
 from tetherlib.analysis import orbit_study as ost  # noqa: E402
 from tetherlib.analysis.ensemble_summary import summarise  # noqa: E402
+from tetherlib.analysis import out_of_plane as oop  # noqa: E402
 from tetherlib.views import elastic_figures, late_phase_figures, orbit_figures, paper_figures, study_figures  # noqa: E402
+from tetherlib.views import projection_figures  # noqa: E402
 
 #: the modules of the public figure functions (each returns a Figure)
-FIGURE_MODULES = (paper_figures, study_figures, elastic_figures, cf, late_phase_figures, orbit_figures)
+FIGURE_MODULES = (paper_figures, study_figures, elastic_figures, cf, late_phase_figures, orbit_figures,
+                  projection_figures)
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +96,15 @@ def kinds(runs):
     orbit_run = tl.simulate(eccentric, None, t_end=600.0, dt_out=10.0)
     orbit_classical = (orbit_run.t, ocf.eccentric_pitch(orbit_run.reference_orbit()[:, 4], eccentric.eccentricity))
     orbit_tilt = ost.drag_tilt_line(eccentric.with_(eccentricity=0.0)).theta
+    # out of the plane (notebook 17): N = 6 runs rolled 0 and 20 deg, dumbbells over a quarter orbit
+    rolled = {f"roll {d:g}°": tl.simulate(tl.MAST_6, None, initial=oop.rolled_start(tl.MAST_6, 650.0, math.radians(d)),
+                                          t_end=600.0) for d in (0.0, 20.0)}
+    dumbbells = {"roll 20°": oop.dumbbell_check(tl.MAST, 0.0, math.radians(20.0), orbits=0.25),
+                 "pitch 0.2, roll 0.3 rad": oop.dumbbell_check(tl.MAST, 0.2, 0.3, orbits=0.25)}
     return {
+        "projections": lambda: projection_figures.plot_projections(rolled),
+        "dumbbell_angles": lambda: projection_figures.plot_dumbbell_angles(dumbbells),
+        "roll_transit": lambda: projection_figures.plot_roll_transit(rolled),
         "eccentric_libration": lambda: orbit_figures.plot_eccentric_libration(librations),
         "tilt_vs_altitude": lambda: orbit_figures.plot_tilt_vs_altitude(h_curve, closed, tilts),
         "tether_shapes": lambda: orbit_figures.plot_tether_shapes(shapes),

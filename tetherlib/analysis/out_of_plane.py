@@ -195,8 +195,8 @@ def transit_row(result: SimulationResult, roll: float, within: float = 100.0) ->
 
 
 def arc_difference(a: SimulationResult, b: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
-    """The crawler's arc length of ``a`` minus that of ``b`` on their common output times (s, m)."""
-    n = min(a.t.size, b.t.size)
-    common = np.isclose(a.t[:n], b.t[:n], rtol=0.0, atol=1e-9)
-    t = a.t[:n][common]
-    return t, a.s[:n][common] - b.s[:n][common]
+    """The crawler's arc length of ``a`` minus that of ``b`` (m) at ``b``'s output times up to the end
+    of the shorter run (s); ``a``'s arc length linearly interpolated between its samples."""
+    t_max = min(a.t_final, b.t_final)
+    t = b.t[b.t <= t_max]
+    return t, np.interp(t, a.t, a.s) - b.s[: t.size]

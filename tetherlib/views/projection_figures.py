@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..analysis import out_of_plane as oop
 from ..model.result import SimulationResult
 from .frames import frame_axes, nice_floor, snapshot_indices, x_stretch
 from .style import BODY_COLORS, FONT, finish, new_figure, run_color
@@ -161,9 +162,8 @@ def plot_roll_transit(results: Mapping[str, SimulationResult], reference: str | 
     for i, (label, r) in enumerate(results.items()):
         c = run_color(i)
         axes[0].plot(r.t, r.s, color=c, lw=1.2, label=label)
-        n = min(r.t.size, ref.t.size)
-        same = np.isclose(r.t[:n], ref.t[:n], rtol=0.0, atol=1e-9)
-        axes[1].plot(r.t[:n][same], (r.s[:n] - ref.s[:n])[same], color=c, lw=1.2, label=label)
+        t, ds = oop.arc_difference(r, ref)
+        axes[1].plot(t, ds, color=c, lw=1.2, label=label)
     axes[0].set(ylabel="crawler's arc length s (m)\nfrom the mother",
                 title="The crawler's transit with an out-of-plane libration")
     axes[1].set(xlabel="t (s)", ylabel="s − s of the first run (m)")
