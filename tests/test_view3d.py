@@ -70,10 +70,13 @@ def test_explorer_runs_the_turned_start_and_its_slider_moves_the_view():
     assert e.time.value == 0
 
 
-def test_a_start_on_a_joint_is_moved_into_the_string_and_said_so():
-    e = view3d.out_of_plane_explorer(S0=600.0, N=21, t_end=200.0, dt_out=50.0)
-    assert e.result is not None and e.result.s[0] == pytest.approx(600.0 + view3d.JOINT_NUDGE)
-    assert "on a joint" in e.status.value
+def test_a_start_on_a_joint_starts_where_the_planar_start_does():
+    import tetherlib as tl
+    e = view3d.out_of_plane_explorer(S0=600.0, N=21, roll_deg=0.0, t_end=200.0, dt_out=50.0)
+    planar = tl.simulate(tl.MAST.with_(n_particles=21), 600.0, t_end=200.0, dt_out=50.0)
+    assert e.result is not None and e.result.s[0] == 600.0
+    assert e.result.k[0] == planar.k[0]
+    assert abs(e.result.s[-1] - planar.s[-1]) < 1e-9
 
 
 @pytest.mark.parametrize("field, value, words", [

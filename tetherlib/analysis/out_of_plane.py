@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model.initial import starting_string, straight_state, turned_state
+from ..model.initial import turned_state
 from ..model.params import TetherParams
 from ..model.result import SimulationResult
 from ..model.roundoff import perturbation
@@ -27,14 +27,12 @@ def rolled_start(params: TetherParams, S0: float | None, roll: float, pitch: flo
                  roll_rate: float = 0.0, pitch_rate: float = 0.0) -> tuple[np.ndarray, int]:
     """A straight rigid tether turned by pitch and roll (rad, rates rad/s), as ``initial=``.
 
-    ``model.initial.turned_state``, also for a crawler on a joint (the paper's S0 = 600 and
-    650 m are joints 60 and 65 of the 101-particle tether): the bodies on the turned line as
-    ``dumbbell3d.straight_start`` puts them, and the crawler's string the planar start would
-    choose (``model.initial.starting_string``: the string into which its along-tether
-    acceleration points). A rigid turn at rest in the rotating frame scales every along-tether
-    acceleration of the straight tether by the same factor 4 cos^2(roll) - 1 (the linear field
-    n^2 (3X, 0, -Z) along e), so that choice does not depend on the roll for |roll| < 60 deg;
-    larger rolls are refused. Under ``TETHERLIB_ROUNDOFF`` (``model.roundoff``, the nbval check of
+    ``model.initial.turned_state`` (on a joint, as the paper's S0 = 600 and 650 m are, the
+    crawler starts on the string its along-tether acceleration points into). A rigid turn at
+    rest in the rotating frame scales every along-tether acceleration of the straight tether by
+    the same factor 4 cos^2(roll) - 1 (the linear field n^2 (3X, 0, -Z) along e), so that the
+    tether stays in tension and the choice is the planar start's for |roll| < 60 deg; larger
+    rolls are refused. Under ``TETHERLIB_ROUNDOFF`` (``model.roundoff``, the nbval check of
     printed digits) the crawler starts at S0 (1 + eps), as ``simulate(params, S0)`` starts it, so
     that a rolled run is perturbed as a planar one is and a 0-degree start stays the planar run.
 
@@ -59,24 +57,10 @@ def rolled_start(params: TetherParams, S0: float | None, roll: float, pitch: flo
     if not abs(roll) < math.pi / 3.0:
         raise ValueError(f"roll={roll!r} rad: a rolled start needs |roll| < 60 deg (the along-tether pull "
                          f"4 cos^2(roll) - 1 n^2 h keeps its sign)")
-    if S0 is None:
-        return turned_state(params, None, pitch, roll, pitch_rate, roll_rate)
     eps = perturbation()
-    if eps and 0.0 < float(S0) < params.length:
+    if S0 is not None and eps and 0.0 < float(S0) < params.length:
         S0 = float(S0) * (1.0 + eps)
-    Lc = params.string_length
-    j = round(float(S0) / Lc)
-    if abs(float(S0) - j * Lc) > 1e-9 * Lc:
-        return turned_state(params, S0, pitch, roll, pitch_rate, roll_rate)
-    turned_state(params, None, pitch, roll, pitch_rate, roll_rate)  # its checks of the model
-    k0, end = starting_string(params, float(S0), straight_state(params, float(S0)))
-    if end is not None:
-        raise ValueError(f"S0={S0!r} m: the crawler is held at the {end} from t = 0")
-    N = params.n_particles
-    s = np.append(np.arange(N) * Lc, float(S0))
-    m = np.append(np.asarray(params.tether_masses, dtype=float), params.m_crawler)
-    pos, vel = db.straight_start(s, m, pitch, roll, pitch_rate, roll_rate)
-    return np.vstack([pos, vel]), int(k0)
+    return turned_state(params, S0, pitch, roll, pitch_rate, roll_rate)
 
 
 class DumbbellCheck(NamedTuple):

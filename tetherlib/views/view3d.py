@@ -33,9 +33,6 @@ from .widgets import N_OPTIONS
 
 #: largest |pitch| and |roll| the explorer starts from, degrees (|roll| < 90 for the turned start)
 MAX_ANGLE_DEG = 80.0
-#: the crawler is moved this far (m) toward the subsatellite when S0 is on a joint: a turned
-#: start needs it inside a string (:func:`tetherlib.model.initial.turned_state`)
-JOINT_NUDGE = 0.01
 #: the traces of :func:`tether_figure_3d`, in order
 TRACES = ("tether", "end bodies", "crawler", "subsatellite path", "crawler path")
 _STYLE = {"description_width": "initial"}
@@ -144,12 +141,6 @@ def check_start(params: TetherParams, S0: float, N: int, pitch_deg: float, roll_
     return p
 
 
-def start_s0(params: TetherParams, S0: float) -> float:
-    """S0 (m), moved :data:`JOINT_NUDGE` toward the subsatellite if it is on a joint."""
-    Lc = params.string_length
-    return S0 + JOINT_NUDGE if abs(S0 - round(S0 / Lc) * Lc) <= 1e-9 * Lc else float(S0)
-
-
 class OutOfPlaneExplorer(W.VBox):
     """S0, N, pitch and roll, a Run button, the 3D view and a time slider
     (:func:`out_of_plane_explorer`).
@@ -197,11 +188,11 @@ class OutOfPlaneExplorer(W.VBox):
         self.status.value = "<i>simulating...</i>"
         try:
             p = check_start(self.params, v["S0"], v["N"], v["pitch"], v["roll"])
+            # on a joint the crawler starts on the string its acceleration points into
+            initial = turned_state(p, float(v["S0"]), math.radians(v["pitch"]), math.radians(v["roll"]))
         except ValueError as err:
             self.status.value = f"<b>not run</b>: invalid setting: {html.escape(plain_message(err))}"
             return
-        s0 = start_s0(p, float(v["S0"]))
-        initial = turned_state(p, s0, math.radians(v["pitch"]), math.radians(v["roll"]))
         try:
             result, error = simulate(p, None, initial=initial, t_end=self.t_end, dt_out=self.dt_out), None
         except SimulationError as err:
@@ -218,9 +209,7 @@ class OutOfPlaneExplorer(W.VBox):
         with self.time.hold_trait_notifications():
             self.time.max, self.time.value = result.t.size - 1, 0
         self.time_label.value = f"t = {result.t[0]:.0f} s"
-        nudged = f" (S0 = {v['S0']:g} m is on a joint: the crawler starts {100 * JOINT_NUDGE:g} cm beyond it)" \
-            if s0 != v["S0"] else ""
-        self.status.value = status_html(result, error) + html.escape(nudged)
+        self.status.value = status_html(result, error)
 
     def _repr_mimebundle_(self, **kwargs):
         bundle = super()._repr_mimebundle_(**kwargs)
@@ -243,7 +232,8 @@ def out_of_plane_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int
     params : TetherParams
         The system (rigid, no drive); N is replaced by the control's.
     S0 : float
-        The crawler's start, m from the mother (on a joint: :data:`JOINT_NUDGE` beyond it).
+        The crawler's start, m from the mother (on a joint: on the string its acceleration points
+        into, as the planar start).
     N : int
         Number of particles (one of ``N_OPTIONS``, added if missing).
     pitch_deg, roll_deg : float
