@@ -99,3 +99,19 @@ def test_transit_row_and_arc_difference_on_planar_and_rolled_runs():
     assert t.size == flat.t.size and np.max(np.abs(ds)) < 1e-9
     t, ds = oop.arc_difference(r20, r0)
     assert ds[0] == 0.0 and np.all(ds[1:] <= 1e-9) and ds[-1] < -0.1  # the rolled crawler lags
+
+
+@pytest.mark.parametrize("deg", [5.0, 10.0])
+def test_finite_roll_frequency_is_the_lindstedt_closed_form(deg):
+    """docs/model.md 15.7: started at rest at roll phi0 the roll librates at
+    2n (1 - 9 phi0^2 / 52), the pitch it drives at 4n included (held pitch: 1 - phi0^2 / 4)."""
+    n = MAST.mean_motion
+    phi0 = math.radians(deg)
+    T = 2.0 * math.pi / n
+    t = np.linspace(0.0, 20.0 * T, 200001)
+    ang = db.integrate_angles(0.0, phi0, 0.0, 0.0, n, float(t[-1]), t_eval=t)
+    shift = oop.frequency(ang.t, ang.roll) / (2.0 * n) - 1.0
+    closed = -9.0 * phi0 ** 2 / 52.0
+    # the next term is O(phi0^4): 1 % of the shift at 10 deg
+    assert abs(shift / closed - 1.0) < 0.01, (shift, closed)
+    assert abs(shift / (-phi0 ** 2 / 4.0) - 1.0) > 0.2  # the held-pitch formula is visibly off

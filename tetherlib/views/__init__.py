@@ -14,9 +14,9 @@
 - explorers: :func:`s0_n_explorer`, :func:`full_explorer`, :func:`study_explorer`
   (:mod:`.widgets`), built on :class:`Explorer` (:mod:`.explorer`);
 - :func:`about` for a notebook's About cell;
-- the interactive 3D view and the out-of-plane explorer, imported on their own so that plotly
-  loads only where they are used: ``from tetherlib.views import view3d``,
-  ``view3d.out_of_plane_explorer()``, ``view3d.tether_figure_3d(result)`` (:mod:`.view3d`).
+- the interactive 3D view and the out-of-plane explorer (:mod:`.view3d`): ``tv.out_of_plane_explorer()``,
+  ``tv.tether_figure_3d(result)``, ``tv.show_frame``, imported on first use so that plotly loads only
+  where they are used.
 """
 from .about import about, versions
 from .elastic_figures import (plot_divergence, plot_energy_budget, plot_rigid_limit, plot_slack_map,
@@ -44,3 +44,14 @@ __all__ = ["about", "versions", "write_animation", "HINT", "RUNS", "Explorer", "
            "save_figure", "PLOTS", "VIEWS", "full_explorer", "s0_n_explorer", "study_explorer",
            "plot_divergence", "plot_energy_budget", "plot_rigid_limit", "plot_slack_map", "plot_times_vs_EA",
            "elastic_explorer", "climber_explorer", "late_phase_explorer", "orbit_explorer", "plot_arrival_cdfs", "plot_quantiles_vs"]
+
+#: names of :mod:`.view3d`, imported on first use (module ``__getattr__``, PEP 562)
+_LAZY_3D = ("out_of_plane_explorer", "tether_figure_3d", "show_frame")
+__all__ += list(_LAZY_3D)
+
+
+def __getattr__(name: str):
+    if name in _LAZY_3D:
+        from . import view3d
+        return getattr(view3d, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
