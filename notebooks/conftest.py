@@ -20,8 +20,9 @@ from tetherlib.model.roundoff import ENV
 ROUNDOFF = "1e-12"
 
 #: notebooks whose nbval check is marked ``slow`` (measured alone on two cores: nb 12, the elastic
-#: runs, 428 s of the ~670 s all notebooks take)
-SLOW_NOTEBOOKS = ("12_slack_tether.ipynb",)
+#: runs, 428 s of the ~670 s all notebooks take; nb 14's perturbed ensembles ~280 s and nb 16's
+#: drag runs ~110 s of `make test`'s 730 s, measured 2026-12-18 with ``--durations``)
+SLOW_NOTEBOOKS = ("12_slack_tether.ipynb", "14_late_phase.ipynb", "16_orbit_and_drag.ipynb")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -105,6 +105,7 @@ def test_statics_stretch_is_tension_over_EA():
     assert st["drift"] < 1e-10  # it is an equilibrium: the strings keep their lengths for an orbit
 
 
+@pytest.mark.slow  # ~55 s: EA = 1e7 N resolves the axial mode
 def test_rigid_limit_before_the_first_crossing():
     p = tl.MAST.with_(n_particles=11, tether="elastic", damping_ratio=0.0)
     tab = study.rigid_limit(p, 650.0, [1e4, 1e5, 1e6, 1e7], t_end=1000.0)
