@@ -93,7 +93,18 @@ def status_html(result, error: str | None) -> str:
     return f"<b>failed</b>: {html.escape(text)}" if error else html.escape(text)
 
 
-class Explorer(W.VBox):
+class HintRepr:
+    """Mixin for an explorer widget: its stored output is :data:`HINT` (text and HTML) beside the
+    widget's view, so that a notebook saved headless says how to use it (nbval compares that text)."""
+
+    def _repr_mimebundle_(self, **kwargs):
+        bundle = super()._repr_mimebundle_(**kwargs)
+        bundle["text/plain"] = HINT
+        bundle["text/html"] = f"<p><i>{html.escape(HINT)}</i></p>"
+        return bundle
+
+
+class Explorer(HintRepr, W.VBox):
     """Controls over a figure of one run; ``redraw`` is called on every change of a control.
 
     Parameters
@@ -171,11 +182,6 @@ class Explorer(W.VBox):
         self.output.outputs = outputs  # set, never captured: see the module docstring
         self.status.value = status_html(result, error)
 
-    def _repr_mimebundle_(self, **kwargs):
-        bundle = super()._repr_mimebundle_(**kwargs)
-        bundle["text/plain"] = HINT
-        bundle["text/html"] = f"<p><i>{html.escape(HINT)}</i></p>"
-        return bundle
 
 
 def hint_only(nb) -> int:

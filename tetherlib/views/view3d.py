@@ -27,7 +27,7 @@ from ..model.outputs import plain_message
 from ..model.params import MAST, TetherParams
 from ..model.result import SimulationError, SimulationResult
 from ..model.simulate import simulate
-from .explorer import HINT, status_html
+from .explorer import HintRepr, status_html
 from .style import BODY_COLORS
 from .widgets import N_OPTIONS
 
@@ -141,7 +141,7 @@ def check_start(params: TetherParams, S0: float, N: int, pitch_deg: float, roll_
     return p
 
 
-class OutOfPlaneExplorer(W.VBox):
+class OutOfPlaneExplorer(HintRepr, W.VBox):
     """S0, N, pitch and roll, a Run button, the 3D view and a time slider
     (:func:`out_of_plane_explorer`).
 
@@ -211,11 +211,6 @@ class OutOfPlaneExplorer(W.VBox):
         self.time_label.value = f"t = {result.t[0]:.0f} s"
         self.status.value = status_html(result, error)
 
-    def _repr_mimebundle_(self, **kwargs):
-        bundle = super()._repr_mimebundle_(**kwargs)
-        bundle["text/plain"] = HINT
-        bundle["text/html"] = f"<p><i>{html.escape(HINT)}</i></p>"
-        return bundle
 
 
 def out_of_plane_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int = 21, pitch_deg: float = 0.0,
