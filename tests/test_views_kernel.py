@@ -26,6 +26,7 @@ TIMEOUT = 60  #: s per explorer cell; a missed reply would show as a lag of this
 SETUP = """\
 import tetherlib as tl
 import tetherlib.views as tv
+from tetherlib.views import view3d
 S0 = [600.0, 605.0, 610.0]
 tv.s0_n_explorer("arc_length", params=tl.MAST_6, t_end=200.0)  # loads or compiles the kernels
 """
@@ -35,11 +36,15 @@ BUILDS = {
     "full_explorer": "tv.full_explorer(params=tl.MAST_6, S0=S0[{i} % 3], t_end=200.0, plot={kind!r})",
     "study_explorer": "tv.study_explorer({kind!r}, S0=S0[{i} % 3], t_end=200.0)",
     "elastic_explorer": "tv.elastic_explorer(S0=S0[{i} % 3], N=6, t_end=200.0)",
+    "out_of_plane_explorer": "view3d.out_of_plane_explorer(S0=S0[{i} % 3], t_end=200.0)",
 }
 KINDS = {"s0_n_explorer": ["stroboscopic", "trajectories", "arc_length", "tension", "crossings", "escape"],
          "full_explorer": ["overview", "arc_length", "trajectories"],
          "study_explorer": ["trajectories", "tension", "crossings", "escape"],
-         "elastic_explorer": ["overview"]}
+         "elastic_explorer": ["overview"], "out_of_plane_explorer": ["3d"]}
+#: explorer function -> a control change that redraws (every fifth build makes it)
+CHANGES = {"out_of_plane_explorer": "box.time.value = 3"}  # the time slider moves the 3D view
+CHANGE = "box.controls['S0'].value = 595.0"
 #: the old path, for the control: the checks must see its capture
 CONTROL = "import ipywidgets\nipywidgets.interactive(lambda x: print(x), x=1)"
 
@@ -67,8 +72,8 @@ def _notebook():
         for i in range(REPEATS):
             kind = KINDS[name][i % len(KINDS[name])]
             src = template.format(kind=kind, i=i)
-            if i % 5 == 4:  # every fifth build also moves S0: a redraw on a control change
-                src = f"box = {src}\nbox.controls['S0'].value = 595.0\nbox"
+            if i % 5 == 4:  # every fifth build also changes a control: a redraw
+                src = f"box = {src}\n{CHANGES.get(name, CHANGE)}\nbox"
             nb.cells.append(nbformat.v4.new_code_cell(src))
             names.append(name)
     nb.cells.append(nbformat.v4.new_code_cell(CONTROL))

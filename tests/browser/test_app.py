@@ -1,9 +1,11 @@
 """``python -m tetherlib app``: the Voila app serves the explorer on 127.0.0.1 behind a token,
 redraws when S0, N and the crossing change, speaks the reader's words, offers its animation as a
-download without writing a file, shows labels that fit, and stops with its kernel on Ctrl-C."""
+download without writing a file, shows labels that fit, stops with its kernel on Ctrl-C, and draws
+its 3D tab (plotly's WebGL scene) offline, its time slider moving the tether."""
 from __future__ import annotations
 
 import base64
+import hashlib
 import re
 import signal
 import socket
@@ -148,3 +150,68 @@ def test_a_port_in_use_is_reported(tmp_path):
     assert run.returncode == 2 and run.stderr.strip() == (
         f"tetherlib app: error: --port={port} is in use on 127.0.0.1; give another or leave it out"), run.stderr
     assert "open http" not in run.stdout
+
+
+PLOT = ".js-plotly-plot"
+#: the out-of-plane explorer: the widget box that holds the 3D view
+BOX3D = f".widget-vbox:has({PLOT})"
+
+
+def _drawn_3d(page) -> dict:
+    """What plotly drew in the app: the tether trace's x, the title, and a hash of the plot's pixels."""
+    state = page.evaluate(f"() => {{ const gd = document.querySelector({PLOT!r});"
+                          " return {x: Array.from(gd.data[0].x), title: gd._fullLayout.title.text}; }")
+    state["pixels"] = hashlib.sha256(page.locator(PLOT).first.screenshot()).hexdigest()
+    return state
+
+
+def test_app_3d_tab_draws_offline_and_its_time_slider_moves_the_tether(app, page):
+    problems = []
+    page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    page.goto(app["url"], wait_until="commit", timeout=240_000)  # Voila runs the notebook first
+    wait_figure(page, 240)
+    assert page.locator(PLOT).count() == 0  # the 3D tab simulates (and builds its figure) when opened
+    opened = time.perf_counter()
+    page.get_by_role("tab", name="out of the plane (3D)").click()
+    # the WebGL canvas of the scatter3d scene, with the 21 particles in its first trace
+    page.wait_for_selector(f"{PLOT} .gl-container canvas", timeout=240_000)
+    page.wait_for_function(f"() => {{ const gd = document.querySelector({PLOT!r});"
+                           " return gd && gd.data && gd.data[0].x && gd.data[0].x.length === 21; }",
+                           timeout=240_000)
+    record_latency("Voila app", "3D tab first run and view", time.perf_counter() - opened)
+    page.locator(PLOT).first.scroll_into_view_if_needed()
+    page.wait_for_timeout(500)  # the GL scene paints on the next frames
+    gl = page.evaluate(f"() => {{ const c = document.querySelector('{PLOT} .gl-container canvas');"
+                       " return !!(c.getContext('webgl') || c.getContext('webgl2')) && c.width > 0 && c.height > 0; }")
+    assert gl, "the 3D scene has no WebGL context"
+    assert page.locator(PLOT).first.bounding_box()["width"] > 300  # sized in a visible tab, not collapsed
+    assert not error_texts(page), error_texts(page)
+    status = page.locator(f"{BOX3D} > .widget-html").first.inner_text()
+    assert "crawler" in status and "invalid" not in status and "failed" not in status, status
+    first = _drawn_3d(page)
+    assert first["title"].startswith("t = 0 s"), first["title"]
+    screenshot(page, "app_view3d_initial")
+
+    slider = page.locator(f"{BOX3D} .widget-slider").first
+    slider.scroll_into_view_if_needed()
+    box = slider.locator(".noUi-handle").first.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 150, y, steps=10)
+    page.mouse.up()
+    released = time.perf_counter()
+    page.wait_for_function(f"(old) => {{ const gd = document.querySelector({PLOT!r});"
+                           " return gd._fullLayout.title.text !== old; }", arg=first["title"], timeout=60_000)
+    record_latency("Voila app", "3D view time slider", time.perf_counter() - released)
+    page.wait_for_timeout(500)
+    page.locator(PLOT).first.scroll_into_view_if_needed()
+    moved = _drawn_3d(page)
+    assert moved["x"] != first["x"], "the tether did not move"
+    assert moved["pixels"] != first["pixels"], "the 3D view's pixels did not change"
+    assert moved["title"].split(",")[0] in page.locator(BOX3D).first.inner_text()  # the readout beside the slider
+    screenshot(page, "app_view3d_moved")
+    assert not error_texts(page), error_texts(page)
+    assert not problems, problems
+    assert external(page.context.requests, {app["port"]}) == []

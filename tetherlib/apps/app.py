@@ -51,7 +51,7 @@ MAX_KERNELS = 0
 
 
 #: the app's tabs: title and the explorer it shows (the first one is built and run at start)
-TABS = ("the paper's model", "elastic tether", "slack tether", "driven climber")
+TABS = ("the paper's model", "elastic tether", "slack tether", "driven climber", "out of the plane (3D)")
 
 
 def explorer(**options):
@@ -63,8 +63,11 @@ def explorer(**options):
     ~1e-3 s). The third the slack tether, inextensible strings that snap taut with restitution e:
     S0, N and e (:func:`tetherlib.views.late_phase_explorer`). The fourth a speed-driven climber's
     transit: speed, direction, ramps, a pause and N,
-    with the rigid closed form (:func:`tetherlib.views.climber_explorer`). A tab simulates when it is
-    first opened, so the app starts as fast as the first one alone.
+    with the rigid closed form (:func:`tetherlib.views.climber_explorer`). The fifth the rigid
+    tether started out of its orbit plane: S0, N, pitch and roll, in an interactive 3D view with a
+    time slider (:func:`tetherlib.views.view3d.out_of_plane_explorer`, plotly's WebGL scene, whose
+    JavaScript comes from the installed ``anywidget`` lab extension: no network). A tab simulates
+    when it is first opened, so the app starts as fast as the first one alone.
 
     Parameters
     ----------
@@ -80,11 +83,14 @@ def explorer(**options):
     import ipywidgets as W
 
     from ..views import climber_explorer, elastic_explorer, full_explorer, late_phase_explorer
+    from ..views.view3d import out_of_plane_explorer
 
     options.setdefault("download_animation", True)
     options.setdefault("animation_path", None)
     boxes = [full_explorer(**options), elastic_explorer(run=False), late_phase_explorer(run=False),
-             climber_explorer(run=False)]
+             climber_explorer(run=False), out_of_plane_explorer(run=False)]
+    # the 3D view is built on its first run, in a tab that shows: plotly sizes it to a visible box
+    first_runs = [box.redraw for box in boxes[:4]] + [boxes[4].run]
     for box in boxes[1:]:
         box.status.value = "<i>opens with a first run when this tab is selected</i>"
     tabs = W.Tab(children=boxes)
@@ -96,7 +102,7 @@ def explorer(**options):
         i = change["new"]
         if i is not None and i not in drawn:
             drawn.add(i)
-            boxes[i].redraw()
+            first_runs[i]()
 
     tabs.observe(first_draw, names="selected_index")
     return tabs

@@ -3,8 +3,9 @@
 Why plotly's ``FigureWidget``: it is an ipywidget (built on anywidget) whose JavaScript,
 plotly.js with its WebGL ``scatter3d``, ships inside the plotly wheel and reaches the page
 through the widget's comm and the installed lab extension, so it draws with no network at all
-(``tests/browser/test_view3d_lab.py`` checks that in JupyterLab in Chromium; Voila loads the same
-lab extensions, but the app does not show this view yet and that route is untested). plotly is
+(``tests/browser/test_view3d_lab.py`` checks that in JupyterLab in Chromium; the Voila app,
+``python -m tetherlib app``, shows it in its tab "out of the plane (3D)", loading the same
+``anywidget`` lab extension, checked in ``tests/browser/test_app.py``). plotly is
 widely used and actively released; its traces can be changed in place, so the time slider
 moves the tether without rebuilding the figure, and its 3D scene has labelled axes with units.
 
