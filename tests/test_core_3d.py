@@ -285,7 +285,7 @@ def test_turned_state_is_the_oracles_straight_start_and_on_the_constraints():
     assert np.max(np.abs(turned.Y[:, :, :2] - planar.Y)) < 1e-9 and np.all(turned.Y[:, :, 2] == 0.0)
     Yr, kr = turned_state(p, 600.0, 0.1, 0.2)
     assert residual(Yr, kr, build_system(p, dims=3)) < 1e-10
-    with pytest.raises(ValueError, match="rigid tether"):
+    with pytest.raises(ValueError, match="rigid or slack"):
         turned_state(p.with_(tether="elastic"), 655.0, 0.1, 0.2)
 
 

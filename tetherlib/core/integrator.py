@@ -349,7 +349,20 @@ def _excess(Fd, Y, x, j, L2):
     # (l_j^2 - Lc^2) / 2 of string j on the dense output at fraction x, m^2
     ax, ay = _dense_point(Fd, Y, x, j - 1)
     bx, by = _dense_point(Fd, Y, x, j)
-    return 0.5 * ((bx - ax) ** 2 + (by - ay) ** 2 - L2)
+    e = (bx - ax) ** 2 + (by - ay) ** 2
+    if Y.shape[1] == 3:
+        e += (_dense_z(Fd, Y, x, j) - _dense_z(Fd, Y, x, j - 1)) ** 2
+    return 0.5 * (e - L2)
+
+
+@njit(cache=True)
+def _dense_z(Fd, Y, x, i):
+    # the third component of row i of the dense output at fraction x (3D states)
+    out = 0.0
+    for q in range(6, -1, -1):
+        out += Fd[q, i, 2]
+        out *= x if (6 - q) % 2 == 0 else 1.0 - x
+    return out + Y[i, 2]
 
 
 @njit(cache=True)
@@ -365,8 +378,8 @@ def _snap_candidates(Y, Ynew, hh, sys, cand):
         cand[j - 1] = False
         if sys.taut[j - 1] != 0.0:
             continue
-        g0 = 0.5 * ((Y[j, 0] - Y[j - 1, 0]) ** 2 + (Y[j, 1] - Y[j - 1, 1]) ** 2 - L2)
-        g1 = 0.5 * ((Ynew[j, 0] - Ynew[j - 1, 0]) ** 2 + (Ynew[j, 1] - Ynew[j - 1, 1]) ** 2 - L2)
+        g0 = 0.5 * (sl._length2(Y, j) - L2)
+        g1 = 0.5 * (sl._length2(Ynew, j) - L2)
         r0 = sl.string_rate(Y[:M], Y[M:2 * M], j)
         r1 = sl.string_rate(Ynew[:M], Ynew[M:2 * M], j)
         if max(g0, g1) + 0.5 * hh * (abs(r0) + abs(r1)) > tol:

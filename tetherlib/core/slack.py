@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from . import drive, rigid, rigid_drive
-from .geometry import crawler_gradients
+from .geometry import PLANAR_AXES, crawler_axes, crawler_gradients, diff3
 from .system import DRIVE_NONE, DRIVE_SPEED
 
 #: a snap slower than this (relative speed of the string's ends along it, m/s) is plastic (e = 0):
@@ -62,8 +62,11 @@ BLOCK_TRIES = 3
 @njit(cache=True)
 def string_rate(pos, vel, j):
     """phi_j' = d_j . (v_j - v_{j-1}) (m^2/s) of string j (1..N-1): > 0 while it lengthens."""
-    return ((pos[j, 0] - pos[j - 1, 0]) * (vel[j, 0] - vel[j - 1, 0])
-            + (pos[j, 1] - pos[j - 1, 1]) * (vel[j, 1] - vel[j - 1, 1]))
+    r = ((pos[j, 0] - pos[j - 1, 0]) * (vel[j, 0] - vel[j - 1, 0])
+         + (pos[j, 1] - pos[j - 1, 1]) * (vel[j, 1] - vel[j - 1, 1]))
+    if pos.shape[1] == 3:
+        r += (pos[j, 2] - pos[j - 1, 2]) * (vel[j, 2] - vel[j - 1, 2])
+    return r
 
 
 @njit(cache=True)
@@ -71,8 +74,19 @@ def string_accel(pos, vel, acc, j):
     """phi_j'' = d_j . (a_j - a_{j-1}) + |v_j - v_{j-1}|^2 (m^2/s^2)."""
     dvx = vel[j, 0] - vel[j - 1, 0]
     dvy = vel[j, 1] - vel[j - 1, 1]
-    return ((pos[j, 0] - pos[j - 1, 0]) * (acc[j, 0] - acc[j - 1, 0])
-            + (pos[j, 1] - pos[j - 1, 1]) * (acc[j, 1] - acc[j - 1, 1]) + dvx * dvx + dvy * dvy)
+    r = ((pos[j, 0] - pos[j - 1, 0]) * (acc[j, 0] - acc[j - 1, 0])
+         + (pos[j, 1] - pos[j - 1, 1]) * (acc[j, 1] - acc[j - 1, 1]) + dvx * dvx + dvy * dvy)
+    if pos.shape[1] == 3:
+        dvz = vel[j, 2] - vel[j - 1, 2]
+        r += (pos[j, 2] - pos[j - 1, 2]) * (acc[j, 2] - acc[j - 1, 2]) + dvz * dvz
+    return r
+
+
+@njit(cache=True)
+def _length2(pos, j):
+    # l_j^2 of string j (m^2)
+    dx, dy, dz = diff3(pos, j, j - 1)
+    return dx * dx + dy * dy + dz * dz
 
 
 @njit(cache=True)
@@ -86,9 +100,7 @@ def release_measure(pos, sys):
     for j in range(1, pos.shape[0] - 1):
         if sys.taut[j - 1] == 0.0:
             continue
-        dx = pos[j, 0] - pos[j - 1, 0]
-        dy = pos[j, 1] - pos[j - 1, 1]
-        g = sys.lam[j - 1] * math.sqrt(dx * dx + dy * dy)
+        g = sys.lam[j - 1] * math.sqrt(_length2(pos, j))
         scale = max(scale, abs(g))
         if g > worst:
             worst = g
@@ -106,9 +118,7 @@ def snap_measure(pos, sys):
     for j in range(1, pos.shape[0] - 1):
         if sys.taut[j - 1] != 0.0:
             continue
-        dx = pos[j, 0] - pos[j - 1, 0]
-        dy = pos[j, 1] - pos[j - 1, 1]
-        g = 0.5 * (dx * dx + dy * dy - L2)
+        g = 0.5 * (_length2(pos, j) - L2)
         if g > worst:
             worst = g
             jw = j
@@ -121,6 +131,9 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
     drive's row so that every taut string's rate becomes ``target[j-1]`` (m^2/s), the chord rate
     0 and the drive's rate the prescribed one at time t (s): dv = M^-1 J^T Lambda (not applied),
     the string impulses in ``sys.lam[:N-1]`` (kg/s; < 0 pulls)."""
+    if pos.shape[1] == 3:
+        _impulse_solve3(pos, vel, k, sys, target, dv)
+        return
     N = pos.shape[0] - 1
     ns = N - 1
     minv, lam, ws = sys.minv, sys.lam, sys.ws
@@ -148,6 +161,27 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
     rigid.mask_rows(sys.taut, diag, off, bvec, rhs)
     lam_c = rigid.solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2)
     rigid.apply_constraint_forces(pos, minv, k, rhs, lam_c, dv)
+
+
+@njit(cache=True)
+def _impulse_solve3(pos, vel, k, sys, target, dv):
+    """:func:`_impulse_solve` in three components: the crawler's two rows (``rigid``'s axes, as
+    its velocity projection), no drive (the drives are planar)."""
+    ns = pos.shape[0] - 2
+    minv, lam, ws = sys.minv, sys.lam, sys.ws
+    diag, off, b1, cp, x2, b2, x3 = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
+    axes = crawler_axes(pos, k) if k > 0 else PLANAR_AXES
+    c11, c12, c22 = rigid.assemble_rows(pos, minv, k, axes, diag, off, b1, b2)
+    rhs = lam[:ns]
+    rigid.strings_times(pos, vel, rhs)
+    r1, r2 = rigid.rows_times(pos, k, axes, vel)
+    for j in range(ns):
+        rhs[j] = target[j] - rhs[j]
+    rigid.mask_rows(sys.taut, diag, off, b1, rhs)
+    rigid.mask_rows(sys.taut, diag, off, b2, rhs)
+    l1, l2 = rigid.solve_rows(diag, off, b1, b2, c11, c12, c22, 2, k, rhs, -r1, -r2, cp, x2, x3)
+    dv[:, :] = 0.0
+    rigid.apply_rows(pos, minv, k, axes, rhs, l1, l2, dv)
 
 
 @njit(cache=True)
@@ -195,8 +229,8 @@ def impact(t, pos, vel, k, sys, closed, pre, e):
                 last = j
         if n_bad == 0:
             for i in range(vel.shape[0]):
-                vel[i, 0] = v0[i, 0] + dv[i, 0]
-                vel[i, 1] = v0[i, 1] + dv[i, 1]
+                for c in range(vel.shape[1]):
+                    vel[i, c] = v0[i, c] + dv[i, c]
             return it + 1
         best, tries = _flip(sys.taut, bad, n_bad, last, best, tries)
     return -1
@@ -292,10 +326,8 @@ def closed_strings(pos, vel, sys, out):
     tol = 1e-3 * V_REST * sys.Lc
     n = 0
     for j in range(1, pos.shape[0] - 1):
-        dx = pos[j, 0] - pos[j - 1, 0]
-        dy = pos[j, 1] - pos[j - 1, 1]
         c = 0.0
-        if dx * dx + dy * dy - L2 >= -2e-9 * L2 and string_rate(pos, vel, j) >= -tol:
+        if _length2(pos, j) - L2 >= -2e-9 * L2 and string_rate(pos, vel, j) >= -tol:
             c = 1.0
         else:
             sys.taut[j - 1] = 0.0
@@ -313,15 +345,6 @@ def kinetic(vel, m):
             v2 += vel[i, 2] * vel[i, 2]
         s += m[i] * v2
     return 0.5 * s
-
-
-@njit(cache=True)
-def crawler_row_rate(pos, vel, k):
-    # psi' of the crawler's chord constraint (0 when it holds)
-    N = pos.shape[0] - 1
-    g = crawler_gradients(pos, k, N)
-    return (g[0] * vel[N, 0] + g[1] * vel[N, 1] + g[2] * vel[k, 0] + g[3] * vel[k, 1]
-            + g[4] * vel[k - 1, 0] + g[5] * vel[k - 1, 1])
 
 
 @njit(cache=True)
@@ -359,8 +382,8 @@ def snap(t, pos, vel, k, sys, j, closed):
         return -1, 0.0, 0.0
     J = sys.capture[0]
     if J >= 0:  # a captured crawler moves with its joint (the impulse met the merged mass)
-        vel[vel.shape[0] - 1, 0] = vel[J, 0]
-        vel[vel.shape[0] - 1, 1] = vel[J, 1]
+        for c in range(vel.shape[1]):
+            vel[vel.shape[0] - 1, c] = vel[J, c]
     loss = string_work(pos, v0, vel, sys.lam)
     drive_work = kinetic(vel, sys.m) - ke0 + loss  # the rest is the drive row's (0 without one)
     return piv, loss, drive_work
@@ -375,9 +398,7 @@ def _separating(pos, vel, sys):
     for j in range(1, pos.shape[0] - 1):
         if sys.taut[j - 1] != 0.0:
             continue
-        dx = pos[j, 0] - pos[j - 1, 0]
-        dy = pos[j, 1] - pos[j - 1, 1]
-        if dx * dx + dy * dy - L2 >= -2e-9 * L2:
+        if _length2(pos, j) - L2 >= -2e-9 * L2:
             r = string_rate(pos, vel, j)
             if r > best:
                 best, jb = r, j

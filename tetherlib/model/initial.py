@@ -64,7 +64,7 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     Parameters
     ----------
     params : TetherParams
-        A rigid tether without drive (the models built in 3D so far).
+        A rigid or slack tether without drive (every string at its length: taut).
     S0 : float or None
         The crawler's arc length from the mother, m; None: no crawler. On a joint it starts on the
         string its acceleration points into (``starting_string``, as the planar start); at an end
@@ -81,9 +81,9 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     k0 : int
         The crawler's string (0 without a crawler).
     """
-    if params.tether != "rigid" or params.drive != "none":
-        raise ValueError(f"turned_state builds the rigid tether with a free crawler (docs/model.md 15.9), "
-                         f"not tether={params.tether!r}, drive={params.drive!r}")
+    if params.tether not in ("rigid", "slack") or params.drive != "none":
+        raise ValueError(f"turned_state builds a tether of strings at their length (rigid or slack) with a free "
+                         f"crawler (docs/model.md 15.9), not tether={params.tether!r}, drive={params.drive!r}")
     N, Lc = params.n_particles, params.string_length
     s = np.append(np.arange(N) * Lc, 0.0 if S0 is None else check_s0(params, S0))
     m = np.append(np.asarray(params.tether_masses, dtype=float), 0.0 if S0 is None else params.m_crawler)

@@ -263,9 +263,9 @@ def _check_initial(params: TetherParams, S0, initial) -> tuple[np.ndarray, int, 
     if Y0.shape not in ((2 * (N + 1), 2), (2 * (N + 1), 3)) or not np.all(np.isfinite(Y0)):
         raise ValueError(f"initial Y0 has shape {Y0.shape}; a finite array of shape {(2 * (N + 1), 2)} (planar) "
                          f"or {(2 * (N + 1), 3)} (3D) is required")
-    if Y0.shape[1] == 3 and (params.tether == "slack" or params.drive != "none" or params.crossing == "paper"):
-        raise ValueError(f"a 3D initial state (3 columns) runs the rigid or elastic tether with a free crawler and "
-                         f"the elastic or plastic crossing only, not tether={params.tether!r}, drive={params.drive!r}, "
+    if Y0.shape[1] == 3 and (params.drive != "none" or params.crossing == "paper"):
+        raise ValueError(f"a 3D initial state (3 columns) runs every tether model with a free crawler and "
+                         f"the elastic or plastic crossing only, not drive={params.drive!r}, "
                          f"crossing={params.crossing!r} (docs/model.md 15.9); give 2 columns for a planar run")
     if isinstance(k0, bool) or not isinstance(k0, (int, np.integer)) or not 0 <= k0 <= N - 1:
         raise ValueError(f"initial k0={k0!r} must be an integer string index in 0..{N - 1} (0: no crawler)")

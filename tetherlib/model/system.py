@@ -53,9 +53,9 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
     minv = np.zeros_like(m)
     minv[:-1] = 1.0 / m[:-1]
     minv[-1] = 1.0 / params.m_crawler
-    if dims == 3 and (params.tether == "slack" or params.drive != "none"):
-        raise ValueError(f"three-dimensional states are built for the rigid and the elastic tether with a free "
-                         f"crawler only, not tether={params.tether!r}, drive={params.drive!r} (docs/model.md 15.9)")
+    if dims == 3 and params.drive != "none":
+        raise ValueError(f"three-dimensional states are built for a free crawler only (every tether model), "
+                         f"not drive={params.drive!r} (docs/model.md 15.9)")
     ws, lam = cs.workspace(params.n_particles, dims)
     k_axial, c_damp = 0.0, np.zeros(max(params.n_particles - 1, 1))
     n_acc = 0
