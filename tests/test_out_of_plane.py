@@ -115,3 +115,15 @@ def test_finite_roll_frequency_is_the_lindstedt_closed_form(deg):
     # the next term is O(phi0^4): 1 % of the shift at 10 deg
     assert abs(shift / closed - 1.0) < 0.01, (shift, closed)
     assert abs(shift / (-phi0 ** 2 / 4.0) - 1.0) > 0.2  # the held-pitch formula is visibly off
+
+
+def test_the_slack_tethers_first_release_is_the_rigid_compression_onset_out_of_the_plane():
+    rigid = MAST.with_(n_particles=21)
+    slack = rigid.with_(tether="slack")
+    roll = math.radians(20.0)
+    r = simulate(rigid, None, initial=oop.rolled_start(rigid, 650.0, roll), t_end=2000.0)
+    s = simulate(slack, None, initial=oop.rolled_start(slack, 650.0, roll), t_end=2000.0)
+    t_rel, j_rel = oop.first_release(s)
+    assert t_rel is not None and abs(t_rel - r.slack()["first_time"]) < 1e-6 and j_rel == r.slack()["first_string"]
+    # on the rigid tether the same event is its first negative tension, where it would go slack
+    assert oop.first_release(r) == (r.slack()["first_time"], r.slack()["first_string"])

@@ -178,6 +178,17 @@ def transit_row(result: SimulationResult, roll: float, within: float = 100.0) ->
             "energy_drift": result.energy_drift}
 
 
+def first_release(result: SimulationResult) -> tuple[float | None, int | None]:
+    """The first string to go slack: the time (s, located on the dense output) and the string
+    (1..N-1), from the run's events (on the slack tether its first release; on the rigid one its
+    first negative tension, where it would); (None, None) if none did."""
+    ev = result.events
+    hit = ev["kind"] == "first_slack"
+    if not np.any(hit) or not np.isfinite(ev["t"][hit][0]):
+        return None, None
+    return float(ev["t"][hit][0]), int(ev["index"][hit][0])
+
+
 def arc_difference(a: SimulationResult, b: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
     """The crawler's arc length of ``a`` minus that of ``b`` (m) at ``b``'s output times up to the end
     of the shorter run (s); ``a``'s arc length linearly interpolated between its samples."""
