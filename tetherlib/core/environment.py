@@ -38,6 +38,8 @@ ORB_A, ORB_E, ORB_NK, ORB_M0 = 0, 1, 2, 3
 #: ``tetherlib.model.system.series_reach``; beyond it the band's series itself)
 AIR_HC, AIR_HW, AIR_RE, AIR_STRING, AIR_REACH = 0, 1, 2, 3, 4
 AIR_SLOTS = 5
+#: rows of ``System.air_ws``: positions, velocities (6), the strings' forces, powers, offsets, densities (6)
+AIR_WS_ROWS = 12
 
 
 @njit(cache=True)
@@ -241,7 +243,7 @@ def _drag(pos, vel, sys, out, r, rdot, w, exact):
     b1, b2, b3, b4, b5, b6 = _density_series(t4)
     inv2r, invr = 0.5 / r, 1.0 / r
     power = 0.0
-    for i in range(M):
+    for i in (0, N - 1, N):  # the bodies with a frontal area: the end bodies and the crawler
         if cda[i] == 0.0 or sys.m[i] == 0.0:
             continue
         X, Y = pos[i, 0], pos[i, 1]
@@ -262,50 +264,66 @@ def _drag(pos, vel, sys, out, r, rdot, w, exact):
     cs = air[AIR_STRING]
     if cs == 0.0:
         return power
-    rw = r * w
+    ws = sys.air_ws
+    px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
+    for i in range(N):  # contiguous rows: the strings' loop then runs in SIMD lanes
+        px[i], py[i], vx[i], vy[i] = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
+        pz[i] = pos[i, 2] if three else 0.0  # a planar array: Z = 0 adds exact zeros
+        vz[i] = vel[i, 2] if three else 0.0
+    _strings(ws, N, cs, r, rdot, w, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact)
+    fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     reach = air[AIR_REACH]
-    # string j's force goes half to particle j - 1 and half to j: the previous string's half is
-    # carried in registers, so that each particle's row is written once
-    fxp, fyp, fzp = 0.0, 0.0, 0.0
-    for j in range(1, N):
-        dx = pos[j, 0] - pos[j - 1, 0]
-        dy = pos[j, 1] - pos[j - 1, 1]
-        X = pos[j - 1, 0] + 0.5 * dx  # the string's mid-point
-        Y = pos[j - 1, 1] + 0.5 * dy
-        vx = 0.5 * (vel[j, 0] + vel[j - 1, 0])
-        vy = 0.5 * (vel[j, 1] + vel[j - 1, 1])
+    fx[0], fy[0], fz[0], fx[N], fy[N], fz[N] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    # particle i takes half of string i (on its mother's side) and half of string i + 1, which
+    # is first needed here: beyond the series' reach (long tethers) it gets the fit's density now
+    for i in range(N):
+        j = i + 1
+        if j < N and abs(dh[j]) > reach:
+            f = _far(h_ref + dh[j], air, coef) / rho[j]
+            fx[j] *= f
+            fy[j] *= f
+            fz[j] *= f
+            pw[j] *= f
+        a = 0.5 * minv[i]
+        out[i, 0] += (fx[i] + fx[j]) * a
+        out[i, 1] += (fy[i] + fy[j]) * a
         if three:
-            dz = pos[j, 2] - pos[j - 1, 2]
-            Z = pos[j - 1, 2] + 0.5 * dz
-            vz = 0.5 * (vel[j, 2] + vel[j - 1, 2])
-        else:
-            dz, Z, vz = 0.0, 0.0, 0.0
-        ux, uy, uz = rdot + vx - w * Y, rw + vy + w * X, vz  # ``_air_velocity``
+            out[i, 2] += (fz[i] + fz[j]) * a
+        if i > 0:
+            power += pw[i]
+    return power
+
+
+@njit(cache=True, error_model="numpy")
+def _strings(ws, N, cs, r, rdot, w, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact):
+    """The cross-flow drag of strings 1..N-1 from the contiguous rows of ``ws`` (positions and
+    velocities 0-5) into its rows 6-11: the force (N, normal to the string), its power (W:
+    inertial with exact gravity, rotating-frame with linear), the mid-point's altitude offset (m)
+    and the series' density there (kg/m^3). No branch and no call: LLVM runs it in SIMD lanes
+    (numpy's error model: no zero-division test; IEEE operations, so the numbers are those of
+    the scalar loop)."""
+    px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
+    fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
+    rw = r * w
+    for j in range(1, N):
+        dx = px[j] - px[j - 1]
+        dy = py[j] - py[j - 1]
+        dz = pz[j] - pz[j - 1]
+        X = px[j - 1] + 0.5 * dx  # the string's mid-point
+        Y = py[j - 1] + 0.5 * dy
+        Z = pz[j - 1] + 0.5 * dz
+        vmx = 0.5 * (vx[j] + vx[j - 1])
+        vmy = 0.5 * (vy[j] + vy[j - 1])
+        vmz = 0.5 * (vz[j] + vz[j - 1])
+        ux, uy, uz = rdot + vmx - w * Y, rw + vmy + w * X, vmz  # ``_air_velocity``
         l2 = dx * dx + dy * dy + dz * dz
         ud = ux * dx + uy * dy + uz * dz
         # l |u_n| = sqrt(l^2 |u|^2 - (u . d)^2): one square root for the length and the speed
         lun = math.sqrt(max(l2 * (ux * ux + uy * uy + uz * uz) - ud * ud, 0.0))
         g = ud / l2 if l2 > 0.0 else 0.0
-        dh = _offset(X, Y * Y + Z * Z, inv2r, invr)
-        if abs(dh) <= reach:  # (the test in ``_rho``, written out: the hot loop stays lean)
-            rho = rho0 * _series(dh, b1, b2, b3, b4, b5, b6)
-        else:
-            rho = _far(h_ref + dh, air, coef)
-        c = -cs * lun * rho
-        fx, fy, fz = c * (ux - g * dx), c * (uy - g * dy), c * (uz - g * dz)  # N, normal to the string
-        a = 0.5 * minv[j - 1]
-        out[j - 1, 0] += (fxp + fx) * a
-        out[j - 1, 1] += (fyp + fy) * a
-        if three:
-            out[j - 1, 2] += (fzp + fz) * a
-        fxp, fyp, fzp = fx, fy, fz
-        if exact:
-            power += fx * ux + fy * uy + fz * uz
-        else:
-            power += fx * vx + fy * vy + fz * vz
-    a = 0.5 * minv[N - 1]
-    out[N - 1, 0] += fxp * a
-    out[N - 1, 1] += fyp * a
-    if three:
-        out[N - 1, 2] += fzp * a
-    return power
+        h = _offset(X, Y * Y + Z * Z, inv2r, invr)
+        rj = rho0 * _series(h, b1, b2, b3, b4, b5, b6)
+        c = -cs * lun * rj
+        f1, f2, f3 = c * (ux - g * dx), c * (uy - g * dy), c * (uz - g * dz)
+        fx[j], fy[j], fz[j], dh[j], rho[j] = f1, f2, f3, h, rj
+        pw[j] = (f1 * ux + f2 * uy + f3 * uz) if exact else (f1 * vmx + f2 * vmy + f3 * vmz)

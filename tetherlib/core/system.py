@@ -106,15 +106,19 @@ class System(NamedTuple):
     orbit : ndarray (4,)
         The reference Keplerian orbit: semi-major axis (m), eccentricity, mean motion (rad/s),
         mean anomaly at t = 0 (rad).
-    air : ndarray (4,)
+    air : ndarray (5,)
         The centre and half-width of the altitude band of the density's fit (m), the central
-        body's radius (m), and C_d d / 2 of the strings (m).
+        body's radius (m), C_d d / 2 of the strings (m), and the altitude offset within which the
+        density's series holds (m) (``tetherlib.core.environment``'s ``AIR_*`` slots).
     air_rho : ndarray (K,)
         Chebyshev coefficients of the natural log of the air density (kg/m^3) on that band.
     cda : ndarray (M,)
         C_d A / 2 of every body, m^2 (end bodies and crawler; 0 for interior particles).
     env_pw : ndarray (2,)
         The powers of the last evaluation, W: drag, frame (``tetherlib.core.environment``).
+    air_ws : ndarray (AIR_WS_ROWS, N + 1)
+        Scratch rows of the strings' drag (``tetherlib.core.environment``): contiguous copies of
+        the positions and velocities and the strings' forces, so that its loop runs in SIMD lanes.
     """
 
     m: np.ndarray
@@ -143,6 +147,7 @@ class System(NamedTuple):
     air_rho: np.ndarray
     cda: np.ndarray
     env_pw: np.ndarray
+    air_ws: np.ndarray
 
     @property
     def n_particles(self) -> int:

@@ -156,4 +156,6 @@ def environment(params: TetherParams) -> dict:
         cda[0] = 0.5 * cd * drag["area_mother"]
         cda[params.n_particles - 1] = 0.5 * cd * drag["area_sub"]
         cda[params.n_particles] = 0.5 * cd * drag["area_crawler"]
-    return {"env": bits, "orbit": orbit, "air": air, "air_rho": air_rho, "cda": cda, "env_pw": np.zeros(2)}
+    air_ws = np.zeros((environment_core.AIR_WS_ROWS, params.n_particles + 1 if drag is not None else 1))
+    return {"env": bits, "orbit": orbit, "air": air, "air_rho": air_rho, "cda": cda, "env_pw": np.zeros(2),
+            "air_ws": air_ws}
