@@ -6,11 +6,15 @@ machine fails the test. Widget-change latencies are printed at the end of the ru
 """
 from __future__ import annotations
 
+import contextlib
+import json
 import os
+import secrets
 import shutil
 import signal
 import socket
 import subprocess
+import sys
 import time
 from pathlib import Path
 from urllib.parse import urlparse
@@ -153,3 +157,32 @@ def screenshot(page, name: str) -> None:
     if folder:
         Path(folder).mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(Path(folder) / f"{name}.png"), full_page=True)
+
+
+@contextlib.contextmanager
+def serve_lab(tmp_path: Path, work: Path):
+    """JupyterLab on 127.0.0.1 with a token (in the environment, not on the command line, which
+    every local user can read), serving ``work``, with its own config, runtime, workspace and
+    settings folders under ``tmp_path`` and no news toast (nothing fetched for it); stopped on
+    exit. Yields {"port", "token", "log"}."""
+    config = tmp_path / "config"
+    (config / "labconfig").mkdir(parents=True)
+    (config / "labconfig" / "page_config.json").write_text(json.dumps(
+        {"disabledExtensions": {"@jupyterlab/apputils-extension:announcements": True}}))
+    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(config), JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"),
+               JUPYTERLAB_WORKSPACES_DIR=str(tmp_path / "workspaces"),
+               JUPYTERLAB_SETTINGS_DIR=str(tmp_path / "settings"))
+    port, token = free_port(), secrets.token_urlsafe(24)
+    env["JUPYTER_TOKEN"] = token
+    cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", "--ServerApp.ip=127.0.0.1",
+           f"--ServerApp.port={port}", "--ServerApp.port_retries=0", f"--ServerApp.root_dir={work}",
+           "--LabApp.expose_app_in_browser=True", "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"]
+    if os.geteuid() == 0:
+        cmd.append("--allow-root")
+    log = tmp_path / "lab.log"
+    proc = start(cmd, log, env=env, cwd=work)
+    try:
+        wait_listening(port, proc, log)
+        yield {"port": port, "token": token, "log": log}
+    finally:
+        stop(proc)

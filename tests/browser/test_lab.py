@@ -2,14 +2,10 @@
 from __future__ import annotations
 
 import hashlib
-import json
-import os
-import secrets
 import shutil
-import sys
 
 import pytest
-from conftest import ROOT, external, free_port, record_latency, screenshot, start, stop, wait_listening
+from conftest import ROOT, external, record_latency, screenshot, serve_lab
 from explorer_page import drag_s0, error_texts, figure_hash, select_n, status_text, wait_figure
 
 NOTEBOOK = ROOT / "notebooks" / "05_explorer.ipynb"
@@ -21,28 +17,8 @@ def lab(tmp_path):
     work = tmp_path / "work"
     (work / "notebooks").mkdir(parents=True)
     shutil.copy2(NOTEBOOK, work / "notebooks" / NOTEBOOK.name)
-    config = tmp_path / "config"
-    (config / "labconfig").mkdir(parents=True)
-    # no news toast over the notebook, and nothing fetched for it
-    (config / "labconfig" / "page_config.json").write_text(json.dumps(
-        {"disabledExtensions": {"@jupyterlab/apputils-extension:announcements": True}}))
-    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(config), JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"),
-               JUPYTERLAB_WORKSPACES_DIR=str(tmp_path / "workspaces"),
-               JUPYTERLAB_SETTINGS_DIR=str(tmp_path / "settings"))
-    port, token = free_port(), secrets.token_urlsafe(24)
-    env["JUPYTER_TOKEN"] = token  # not on the command line, which every local user can read
-    cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", "--ServerApp.ip=127.0.0.1",
-           f"--ServerApp.port={port}", "--ServerApp.port_retries=0", f"--ServerApp.root_dir={work}", "--LabApp.expose_app_in_browser=True",
-           "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"]
-    if os.geteuid() == 0:
-        cmd.append("--allow-root")
-    log = tmp_path / "lab.log"
-    proc = start(cmd, log, env=env, cwd=work)
-    try:
-        wait_listening(port, proc, log)
-        yield {"port": port, "token": token, "log": log}
-    finally:
-        stop(proc)
+    with serve_lab(tmp_path, work) as server:
+        yield server
 
 
 def _digest(path) -> str:

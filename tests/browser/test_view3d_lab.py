@@ -3,15 +3,11 @@ no console error, and its time slider moves the tether."""
 from __future__ import annotations
 
 import hashlib
-import json
-import os
-import secrets
-import sys
 import time
 
 import nbformat
 import pytest
-from conftest import external, free_port, record_latency, screenshot, start, stop, wait_listening
+from conftest import external, record_latency, screenshot, serve_lab
 from explorer_page import error_texts
 
 CELL = "from tetherlib.views import view3d\nview3d.out_of_plane_explorer()"
@@ -29,27 +25,8 @@ def lab3d(tmp_path):
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(CELL)])
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(nb, work / "view3d.ipynb")
-    config = tmp_path / "config"
-    (config / "labconfig").mkdir(parents=True)
-    (config / "labconfig" / "page_config.json").write_text(json.dumps(
-        {"disabledExtensions": {"@jupyterlab/apputils-extension:announcements": True}}))
-    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(config), JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"),
-               JUPYTERLAB_WORKSPACES_DIR=str(tmp_path / "workspaces"),
-               JUPYTERLAB_SETTINGS_DIR=str(tmp_path / "settings"))
-    port, token = free_port(), secrets.token_urlsafe(24)
-    env["JUPYTER_TOKEN"] = token  # not on the command line
-    cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", "--ServerApp.ip=127.0.0.1",
-           f"--ServerApp.port={port}", "--ServerApp.port_retries=0", f"--ServerApp.root_dir={work}",
-           "--LabApp.expose_app_in_browser=True", "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"]
-    if os.geteuid() == 0:
-        cmd.append("--allow-root")
-    log = tmp_path / "lab.log"
-    proc = start(cmd, log, env=env, cwd=work)
-    try:
-        wait_listening(port, proc, log)
-        yield {"port": port, "token": token, "log": log}
-    finally:
-        stop(proc)
+    with serve_lab(tmp_path, work) as server:
+        yield server
 
 
 def _drawn(page) -> dict:
