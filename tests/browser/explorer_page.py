@@ -85,3 +85,54 @@ def error_texts(page) -> list[str]:
 
 def status_text(page) -> str:
     return page.locator(f"{EXPLORER} > .widget-html").first.inner_text()
+
+
+#: the out-of-plane explorer's 3D view (plotly) and the widget box that holds it
+PLOT = ".js-plotly-plot"
+BOX3D = f".widget-vbox:has({PLOT})"
+
+
+def drawn_3d(page) -> dict:
+    """What plotly drew: the tether trace's x, the title, and a hash of the plot's pixels."""
+    state = page.evaluate(f"() => {{ const gd = document.querySelector({PLOT!r});"
+                          " return {x: Array.from(gd.data[0].x), title: gd._fullLayout.title.text}; }")
+    state["pixels"] = hashlib.sha256(page.locator(PLOT).first.screenshot()).hexdigest()
+    return state
+
+
+def check_view3d(page, where: str, shot: str, record, screenshot) -> None:
+    """The drawn 3D view (its first run done) has a WebGL context, a finished run's status and
+    t = 0 in its title; dragging its time slider changes the tether's data, the plot's pixels and
+    the title, and the readout beside the slider follows. ``record(where, control, seconds)`` and
+    ``screenshot(page, name)`` are the suite's (``conftest``); the shots are ``shot``_initial, _moved."""
+    page.locator(PLOT).first.scroll_into_view_if_needed()
+    page.wait_for_timeout(500)  # the GL scene paints on the next frames
+    gl = page.evaluate(f"() => {{ const c = document.querySelector('{PLOT} .gl-container canvas');"
+                       " return !!(c.getContext('webgl') || c.getContext('webgl2')) && c.width > 0 && c.height > 0; }")
+    assert gl, "the 3D scene has no WebGL context"
+    assert not error_texts(page), error_texts(page)
+    status = page.locator(f"{BOX3D} > .widget-html").first.inner_text()
+    assert "crawler" in status and "invalid" not in status and "failed" not in status, status
+    first = drawn_3d(page)
+    assert first["title"].startswith("t = 0 s"), first["title"]
+    screenshot(page, f"{shot}_initial")
+    slider = page.locator(f"{BOX3D} .widget-slider").first
+    slider.scroll_into_view_if_needed()
+    box = slider.locator(".noUi-handle").first.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 150, y, steps=10)
+    page.mouse.up()
+    released = time.perf_counter()
+    page.wait_for_function(f"(old) => {{ const gd = document.querySelector({PLOT!r});"
+                           " return gd._fullLayout.title.text !== old; }", arg=first["title"], timeout=60_000)
+    record(where, "3D view time slider", time.perf_counter() - released)
+    page.wait_for_timeout(500)
+    page.locator(PLOT).first.scroll_into_view_if_needed()
+    moved = drawn_3d(page)
+    assert moved["x"] != first["x"], "the tether did not move"
+    assert moved["pixels"] != first["pixels"], "the 3D view's pixels did not change"
+    assert moved["title"].split(",")[0] in page.locator(BOX3D).first.inner_text()  # the readout beside the slider
+    screenshot(page, f"{shot}_moved")
+    assert not error_texts(page), error_texts(page)

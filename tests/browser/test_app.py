@@ -5,7 +5,6 @@ its 3D tab (plotly's WebGL scene) offline, its time slider moving the tether."""
 from __future__ import annotations
 
 import base64
-import hashlib
 import re
 import signal
 import socket
@@ -18,8 +17,8 @@ import urllib.request
 import psutil
 import pytest
 from conftest import external, free_port, record_latency, screenshot, start, stop, wait_listening
-from explorer_page import (EXPLORER, cut_texts, drag_s0, error_texts, figure_hash, select_n, select_option,
-                           status_text, wait_figure)
+from explorer_page import (EXPLORER, PLOT, check_view3d, cut_texts, drag_s0, error_texts, figure_hash, select_n,
+                           select_option, status_text, wait_figure)
 
 
 @pytest.fixture()
@@ -152,19 +151,6 @@ def test_a_port_in_use_is_reported(tmp_path):
     assert "open http" not in run.stdout
 
 
-PLOT = ".js-plotly-plot"
-#: the out-of-plane explorer: the widget box that holds the 3D view
-BOX3D = f".widget-vbox:has({PLOT})"
-
-
-def _drawn_3d(page) -> dict:
-    """What plotly drew in the app: the tether trace's x, the title, and a hash of the plot's pixels."""
-    state = page.evaluate(f"() => {{ const gd = document.querySelector({PLOT!r});"
-                          " return {x: Array.from(gd.data[0].x), title: gd._fullLayout.title.text}; }")
-    state["pixels"] = hashlib.sha256(page.locator(PLOT).first.screenshot()).hexdigest()
-    return state
-
-
 def test_app_3d_tab_draws_offline_and_its_time_slider_moves_the_tether(app, page):
     problems = []
     page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
@@ -180,38 +166,7 @@ def test_app_3d_tab_draws_offline_and_its_time_slider_moves_the_tether(app, page
                            " return gd && gd.data && gd.data[0].x && gd.data[0].x.length === 21; }",
                            timeout=240_000)
     record_latency("Voila app", "3D tab first run and view", time.perf_counter() - opened)
-    page.locator(PLOT).first.scroll_into_view_if_needed()
-    page.wait_for_timeout(500)  # the GL scene paints on the next frames
-    gl = page.evaluate(f"() => {{ const c = document.querySelector('{PLOT} .gl-container canvas');"
-                       " return !!(c.getContext('webgl') || c.getContext('webgl2')) && c.width > 0 && c.height > 0; }")
-    assert gl, "the 3D scene has no WebGL context"
+    check_view3d(page, "Voila app", "app_view3d", record_latency, screenshot)
     assert page.locator(PLOT).first.bounding_box()["width"] > 300  # sized in a visible tab, not collapsed
-    assert not error_texts(page), error_texts(page)
-    status = page.locator(f"{BOX3D} > .widget-html").first.inner_text()
-    assert "crawler" in status and "invalid" not in status and "failed" not in status, status
-    first = _drawn_3d(page)
-    assert first["title"].startswith("t = 0 s"), first["title"]
-    screenshot(page, "app_view3d_initial")
-
-    slider = page.locator(f"{BOX3D} .widget-slider").first
-    slider.scroll_into_view_if_needed()
-    box = slider.locator(".noUi-handle").first.bounding_box()
-    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.mouse.move(x, y)
-    page.mouse.down()
-    page.mouse.move(x + 150, y, steps=10)
-    page.mouse.up()
-    released = time.perf_counter()
-    page.wait_for_function(f"(old) => {{ const gd = document.querySelector({PLOT!r});"
-                           " return gd._fullLayout.title.text !== old; }", arg=first["title"], timeout=60_000)
-    record_latency("Voila app", "3D view time slider", time.perf_counter() - released)
-    page.wait_for_timeout(500)
-    page.locator(PLOT).first.scroll_into_view_if_needed()
-    moved = _drawn_3d(page)
-    assert moved["x"] != first["x"], "the tether did not move"
-    assert moved["pixels"] != first["pixels"], "the 3D view's pixels did not change"
-    assert moved["title"].split(",")[0] in page.locator(BOX3D).first.inner_text()  # the readout beside the slider
-    screenshot(page, "app_view3d_moved")
-    assert not error_texts(page), error_texts(page)
     assert not problems, problems
     assert external(page.context.requests, {app["port"]}) == []
