@@ -325,8 +325,6 @@ def test_3d_elastic_run_closes_its_energy_balance():
     p = MAST.with_(n_particles=21, tether="elastic", axial_stiffness=2e4, damping_ratio=0.05)
     n = p.mean_motion
     Y0, k0 = turned_state(MAST.with_(n_particles=21), 655.0, 0.1, 0.2, 0.3 * n, -0.2 * n)
-    with pytest.raises(ValueError, match="dop853"):
-        simulate(p, None, t_end=10.0, initial=(Y0, k0))
     r = simulate(p, None, t_end=600.0, dt_out=10.0, initial=(Y0, k0), method="dop853", rtol=1e-10, atol=1e-8)
     M = p.n_particles + 1
     assert r.Y.shape[2] == 3 and np.max(np.abs(r.Y[:, :M, 2])) > 10.0

@@ -24,7 +24,7 @@ from numba import njit
 from .crossing import solve_contact, contact_matrix
 from .geometry import diff3
 from .dynamics import rhs
-from .elastic import string_tension
+from .elastic import string_tension3
 from .rigid import project_velocities
 from .slack import kinetic
 from .system import TETHER_ELASTIC
@@ -119,9 +119,9 @@ def free_measure(t, Y, sys, F):
 
 @njit(cache=True)
 def elastic_free_measure(pos, vel, sys):
-    """:func:`free_measure` of the elastic tether in closed form, from the positions (M, 2), m,
-    and velocities (M, 2), m/s, of one frame (the Hill frame or the Verlet step's non-rotating
-    one: only distances and their rates enter).
+    """:func:`free_measure` of the elastic tether in closed form, from the positions (M, D), m,
+    and velocities (M, D), m/s (D = 2 or 3 columns), of one frame (the Hill frame or the Verlet
+    step's non-rotating one: only distances and their rates enter).
 
     On the elastic tether the crawler feels no string, only gravity and its chord constraint;
     placed at particle J with its velocity, it has J's gravity and inertial accelerations, and the
@@ -142,28 +142,27 @@ def elastic_free_measure(pos, vel, sys):
     """
     N = sys.minv.shape[0] - 1
     J = sys.capture[0]
-    fx = 0.0
-    fy = 0.0
-    ebx = eby = efx = efy = 0.0
+    fx = fy = fz = 0.0
+    ebx = eby = ebz = efx = efy = efz = 0.0
     if J >= 1:  # string J: particle J-1 to J
-        dx = pos[J, 0] - pos[J - 1, 0]
-        dy = pos[J, 1] - pos[J - 1, 1]
-        T, _, ln, _ = string_tension(dx, dy, vel[J, 0] - vel[J - 1, 0], vel[J, 1] - vel[J - 1, 1],
-                                     sys.k_axial, sys.Lc, sys.c_damp[J - 1])
-        ebx, eby = dx / ln, dy / ln
+        dx, dy, dz = diff3(pos, J, J - 1)
+        dvx, dvy, dvz = diff3(vel, J, J - 1)
+        T, _, ln, _ = string_tension3(dx, dy, dz, dvx, dvy, dvz, sys.k_axial, sys.Lc, sys.c_damp[J - 1])
+        ebx, eby, ebz = dx / ln, dy / ln, dz / ln
         fx -= T * ebx
         fy -= T * eby
+        fz -= T * ebz
     if J + 1 <= N - 1:  # string J+1: particle J to J+1
-        dx = pos[J + 1, 0] - pos[J, 0]
-        dy = pos[J + 1, 1] - pos[J, 1]
-        T, _, ln, _ = string_tension(dx, dy, vel[J + 1, 0] - vel[J, 0], vel[J + 1, 1] - vel[J, 1],
-                                     sys.k_axial, sys.Lc, sys.c_damp[J])
-        efx, efy = dx / ln, dy / ln
+        dx, dy, dz = diff3(pos, J + 1, J)
+        dvx, dvy, dvz = diff3(vel, J + 1, J)
+        T, _, ln, _ = string_tension3(dx, dy, dz, dvx, dvy, dvz, sys.k_axial, sys.Lc, sys.c_damp[J])
+        efx, efy, efz = dx / ln, dy / ln, dz / ln
         fx += T * efx
         fy += T * efy
+        fz += T * efz
     m_J = sys.m[J]
-    gf = -(fx * efx + fy * efy) / m_J if J + 1 <= N - 1 else -np.inf
-    gb = (fx * ebx + fy * eby) / m_J if J >= 1 else -np.inf
+    gf = -(fx * efx + fy * efy + fz * efz) / m_J if J + 1 <= N - 1 else -np.inf
+    gb = (fx * ebx + fy * eby + fz * ebz) / m_J if J >= 1 else -np.inf
     if gf >= gb:
         return gf, FREE_FORWARD
     return gb, FREE_BACKWARD

@@ -12,6 +12,11 @@ and the strings. The crawler's constraint (on the chord of its string) is kept b
 SHAKE on the positions with the gradient at the step's start, then the velocity projection.
 String damping is evaluated with the half-step velocity (explicit, first order in zeta h omega).
 
+States have 2 (planar) or 3 columns (X, Y, Z; Z the orbit normal, the rotation's axis, so the
+same in both frames); one code path, Z = 0 read for a planar array, whose numbers are the planar
+step's bit for bit. In 3D the crawler has two rows (``docs/model.md`` 15.4, 15.9): SHAKE holds the
+axes of the step's start and solves the rows' 2x2 Newton system, RATTLE projects on both.
+
 The step is STEP_FRACTION / omega_max while every string is taut and SLACK_STEP_FRACTION /
 omega_max while a string is slack and for a hold after the last slack string has gone taut again
 (or ``max_step`` if smaller). The tension-only law has a kink at l = Lc, and a slack tether snaps
@@ -54,9 +59,9 @@ import numpy as np
 from numba import njit
 
 from . import capture as cc
-from .dynamics import string_coordinate
+from .dynamics import crawler_sigma, string_coordinate3
 from .elastic import residual, string_forces
-from .geometry import crawler_gradients
+from .geometry import add_row, crawler_axes, crawler_row, crawler_row_value, diff3, row_corner, string_length2
 from .gravity import gravity_difference
 from .integrator import (EVENT_BACKWARD, EVENT_FORWARD, FAIL_MAX_STEPS, FAIL_NOT_FINITE,
                          FAIL_ZENO, REACHED_T_STOP, Segment)
@@ -111,100 +116,152 @@ def new_clock(zeta: float, w_max: float, hold_damping_times: float | None = None
 
 @njit(cache=True)
 def _to_inertial(Y, M, th, n, Q, V):
-    # Hill (rotating) -> non-rotating axes: q = R(th) x, qdot = R(th) (v + n z x x)
+    # Hill (rotating) -> non-rotating axes: q = R(th) x, qdot = R(th) (v + n z x x); the rotation
+    # is about Z, so Z and its rate are the same in both (a third column is copied)
     c, s = math.cos(th), math.sin(th)
+    three = Y.shape[1] == 3
     for i in range(M):
         x, y = Y[i, 0], Y[i, 1]
         vx, vy = Y[M + i, 0] - n * y, Y[M + i, 1] + n * x
         Q[i, 0], Q[i, 1] = c * x - s * y, s * x + c * y
         V[i, 0], V[i, 1] = c * vx - s * vy, s * vx + c * vy
+        if three:
+            Q[i, 2] = Y[i, 2]
+            V[i, 2] = Y[M + i, 2]
 
 
 @njit(cache=True)
 def _to_hill(Q, V, M, th, n, Y):
     c, s = math.cos(th), math.sin(th)
+    three = Y.shape[1] == 3
     for i in range(M):
         x, y = c * Q[i, 0] + s * Q[i, 1], -s * Q[i, 0] + c * Q[i, 1]
         vx, vy = c * V[i, 0] + s * V[i, 1], -s * V[i, 0] + c * V[i, 1]
         Y[i, 0], Y[i, 1] = x, y
         Y[M + i, 0], Y[M + i, 1] = vx + n * y, vy - n * x
+        if three:
+            Y[i, 2] = Q[i, 2]
+            Y[M + i, 2] = V[i, 2]
 
 
 @njit(cache=True)
 def forces(t, Q, V, k, sys, A, tmp, D, taut):
     """Unconstrained accelerations in the non-rotating frame into A; returns dissipated power, W.
 
-    ``tmp`` is (M, 2) scratch; ``D`` (M, 2) receives the damping part of the string forces (N)
-    and ``taut`` (N-1,) which strings are taut (see ``elastic.string_forces``). The crawler's
-    constraint force is RATTLE's.
+    Q, V, A, ``tmp`` (scratch) and ``D`` are (M, D) with D = 2 or 3 columns (Z: the orbit normal,
+    the same in the Hill and the non-rotating axes). ``D`` receives the damping part of the
+    string forces (N) and ``taut`` (N-1,) which strings are taut (see ``elastic.string_forces``).
+    The crawler's constraint force is RATTLE's.
     """
     M = sys.minv.shape[0]
+    dims = Q.shape[1]
     th = sys.n * t
     c, s = math.cos(th), math.sin(th)
     for i in range(M):
         tmp[i, 0] = c * Q[i, 0] + s * Q[i, 1]
         tmp[i, 1] = -s * Q[i, 0] + c * Q[i, 1]
+        if dims == 3:
+            tmp[i, 2] = Q[i, 2]
     gravity_difference(tmp, sys, A)
     for i in range(M):
         ax, ay = A[i, 0], A[i, 1]
         A[i, 0], A[i, 1] = c * ax - s * ay, s * ax + c * ay
     if k == 0:
-        A[M - 1, 0] = 0.0
-        A[M - 1, 1] = 0.0
+        for col in range(dims):
+            A[M - 1, col] = 0.0
     power = string_forces(Q, V, sys, A, D, taut)
     J = sys.capture[0]
     if J >= 0:  # the captured crawler moves with particle J
-        A[M - 1, 0] = A[J, 0]
-        A[M - 1, 1] = A[J, 1]
+        for col in range(dims):
+            A[M - 1, col] = A[J, col]
     return power
 
 
 @njit(cache=True)
+def _solve2(c11, c12, c21, c22, r1, r2):
+    # [[c11, c12], [c21, c22]] (l1, l2) = (r1, r2) by elimination of l1: where the rows do not
+    # couple (c12 = c21 = 0, a planar state in three columns) l1 = r1 / c11 exactly, the plane's
+    f = c21 / c11
+    l2 = (r2 - f * r1) / (c22 - f * c12)
+    return (r1 - c12 * l2) / c11, l2
+
+
+@njit(cache=True)
+def _add_row_over(minv, k, N, g, lam, h, out):
+    # out += M^-1 g^T lam / h for a crawler row g (9 components), SHAKE's velocity correction
+    out[N, 0] += minv[N] * lam * g[0] / h
+    out[N, 1] += minv[N] * lam * g[1] / h
+    out[k, 0] += minv[k] * lam * g[3] / h
+    out[k, 1] += minv[k] * lam * g[4] / h
+    out[k - 1, 0] += minv[k - 1] * lam * g[6] / h
+    out[k - 1, 1] += minv[k - 1] * lam * g[7] / h
+    if out.shape[1] == 3:
+        out[N, 2] += minv[N] * lam * g[2] / h
+        out[k, 2] += minv[k] * lam * g[5] / h
+        out[k - 1, 2] += minv[k - 1] * lam * g[8] / h
+
+
+@njit(cache=True)
 def _shake(Q, Qold, V, h, k, sys):
-    # positions onto psi = 0 along M^-1 grad psi(Qold); the velocity follows the correction
+    # positions onto the crawler's rows psi_i = 0 along M^-1 grad psi_i(Qold); the velocity
+    # follows the correction. The rows' axes are those of Qold, held for the step: psi_1 = psi_2
+    # = 0 then means d_k x w parallel to the old chord, and since d_k x w is normal to the new
+    # one, d_k x w = 0 (one row, a_1 = Z, in the plane; two in 3D, ``docs/model.md`` 15.4)
     N = Q.shape[0] - 1
     minv = sys.minv
-    g = crawler_gradients(Qold, k, N)
-    rows = (N, k, k - 1)
+    three = Q.shape[1] == 3
+    a = crawler_axes(Qold, k)
+    g1 = crawler_row(Qold, k, N, a[0], a[1], a[2])
+    g2 = crawler_row(Qold, k, N, a[3], a[4], a[5])  # unused in the plane
     for _ in range(8):
-        dx = Q[k, 0] - Q[k - 1, 0]
-        dy = Q[k, 1] - Q[k - 1, 1]
-        wx = Q[N, 0] - Q[k - 1, 0]
-        wy = Q[N, 1] - Q[k - 1, 1]
-        psi = dx * wy - dy * wx
-        if abs(psi) <= 1e-13 * (dx * dx + dy * dy):
+        p1 = crawler_row_value(Q, k, N, a[0], a[1], a[2])
+        p2 = crawler_row_value(Q, k, N, a[3], a[4], a[5]) if three else 0.0
+        dx, dy, dz = diff3(Q, k, k - 1)
+        err = max(abs(p1), abs(p2)) if three else abs(p1)
+        if err <= 1e-13 * (dx * dx + dy * dy + dz * dz):
             break
-        gn = crawler_gradients(Q, k, N)
-        den = 0.0
-        for r in range(3):
-            den += minv[rows[r]] * (gn[2 * r] * g[2 * r] + gn[2 * r + 1] * g[2 * r + 1])
-        lam = -psi / den
-        for r in range(3):
-            i = rows[r]
-            Q[i, 0] += minv[i] * lam * g[2 * r]
-            Q[i, 1] += minv[i] * lam * g[2 * r + 1]
-            V[i, 0] += minv[i] * lam * g[2 * r] / h
-            V[i, 1] += minv[i] * lam * g[2 * r + 1] / h
+        n1 = crawler_row(Q, k, N, a[0], a[1], a[2])
+        if three:
+            n2 = crawler_row(Q, k, N, a[3], a[4], a[5])
+            l1, l2 = _solve2(row_corner(minv, k, N, n1, g1), row_corner(minv, k, N, n1, g2),
+                             row_corner(minv, k, N, n2, g1), row_corner(minv, k, N, n2, g2), -p1, -p2)
+        else:
+            l1, l2 = -p1 / row_corner(minv, k, N, n1, g1), 0.0
+        add_row(minv, k, N, g1, l1, Q)
+        _add_row_over(minv, k, N, g1, l1, h, V)
+        if three:
+            add_row(minv, k, N, g2, l2, Q)
+            _add_row_over(minv, k, N, g2, l2, h, V)
+
+
+@njit(cache=True)
+def _row_dot(k, N, g, v):
+    # g . v for a crawler row g (9 components), summed body by body (crawler, p_k, p_{k-1}): the
+    # planar step's order of additions (``geometry.row_times`` sums component by component)
+    if v.shape[1] == 2:
+        return ((g[0] * v[N, 0] + g[1] * v[N, 1]) + (g[3] * v[k, 0] + g[4] * v[k, 1])
+                + (g[6] * v[k - 1, 0] + g[7] * v[k - 1, 1]))
+    return ((g[0] * v[N, 0] + g[1] * v[N, 1] + g[2] * v[N, 2]) + (g[3] * v[k, 0] + g[4] * v[k, 1] + g[5] * v[k, 2])
+            + (g[6] * v[k - 1, 0] + g[7] * v[k - 1, 1] + g[8] * v[k - 1, 2]))
 
 
 @njit(cache=True)
 def _rattle(Q, V, k, sys):
-    # velocities onto psi' = 0 (mass-weighted)
+    # velocities onto psi_i' = 0 (mass-weighted), the rows' axes those of Q
     N = Q.shape[0] - 1
     minv = sys.minv
-    g = crawler_gradients(Q, k, N)
-    rows = (N, k, k - 1)
-    jv = 0.0
-    den = 0.0
-    for r in range(3):
-        i = rows[r]
-        jv += g[2 * r] * V[i, 0] + g[2 * r + 1] * V[i, 1]
-        den += minv[i] * (g[2 * r] ** 2 + g[2 * r + 1] ** 2)
-    lam = -jv / den
-    for r in range(3):
-        i = rows[r]
-        V[i, 0] += minv[i] * lam * g[2 * r]
-        V[i, 1] += minv[i] * lam * g[2 * r + 1]
+    a = crawler_axes(Q, k)
+    g1 = crawler_row(Q, k, N, a[0], a[1], a[2])
+    r1 = _row_dot(k, N, g1, V)
+    c11 = row_corner(minv, k, N, g1, g1)
+    if Q.shape[1] == 2:
+        add_row(minv, k, N, g1, -r1 / c11, V)
+        return
+    g2 = crawler_row(Q, k, N, a[3], a[4], a[5])
+    c12 = row_corner(minv, k, N, g1, g2)
+    l1, l2 = _solve2(c11, c12, c12, row_corner(minv, k, N, g2, g2), -r1, -_row_dot(k, N, g2, V))
+    add_row(minv, k, N, g1, l1, V)
+    add_row(minv, k, N, g2, l2, V)
 
 
 @njit(cache=True)
@@ -218,10 +275,11 @@ def _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp):
     forces' share of it is what is booked.
     """
     M = Q0.shape[0]
+    dims = Q0.shape[1]
     check = 0.0
     work = 0.0
     for i in range(M):
-        for c in range(2):
+        for c in range(dims):
             v = V0[i, c] + 0.5 * h * A0[i, c]
             work += D0[i, c] * (V0[i, c] + v)
             V[i, c] = v
@@ -232,7 +290,7 @@ def _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp):
     Vh[:, :] = V
     forces(t + h, Q, V, k, sys, A, tmp, D, taut)
     for i in range(M):
-        for c in range(2):
+        for c in range(dims):
             v = V[i, c] + 0.5 * h * A[i, c]
             work += D[i, c] * (V[i, c] + v)
             V[i, c] = v
@@ -266,7 +324,12 @@ def _sigma_at(x, h, Q0, V0, Q1, V1, k, sys):
     p1y = _hermite(x, h, Q0[k, 1], V0[k, 1], Q1[k, 1], V1[k, 1])
     cx = _hermite(x, h, Q0[N, 0], V0[N, 0], Q1[N, 0], V1[N, 0])
     cy = _hermite(x, h, Q0[N, 1], V0[N, 1], Q1[N, 1], V1[N, 1])
-    return string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys, k)
+    p0z = p1z = cz = 0.0
+    if Q0.shape[1] == 3:
+        p0z = _hermite(x, h, Q0[k - 1, 2], V0[k - 1, 2], Q1[k - 1, 2], V1[k - 1, 2])
+        p1z = _hermite(x, h, Q0[k, 2], V0[k, 2], Q1[k, 2], V1[k, 2])
+        cz = _hermite(x, h, Q0[N, 2], V0[N, 2], Q1[N, 2], V1[N, 2])
+    return string_coordinate3(p0x, p0y, p0z, p1x, p1y, p1z, cx, cy, cz, sys, k)
 
 
 @njit(cache=True)
@@ -287,12 +350,13 @@ def _event_fraction(h, Q0, V0, Q1, V1, k, sys, target, s0, s1):
 
 
 @njit(cache=True)
-def _taut(x, d0x, d0y, dvx, dvy, dax, day, L2):
+def _taut(x, d0x, d0y, d0z, dvx, dvy, dvz, dax, day, daz, L2):
     # is the string longer than Lc at fraction x of the step? Its positions on the step's own
     # path are d0 + x dv + x^2 da (dv = h v0, da = h^2 a0 / 2)
     dx = d0x + x * dvx + x * x * dax
     dy = d0y + x * dvy + x * x * day
-    return dx * dx + dy * dy > L2
+    dz = d0z + x * dvz + x * x * daz
+    return dx * dx + dy * dy + dz * dz > L2
 
 
 @njit(cache=True)
@@ -311,22 +375,21 @@ def _switch_fraction(h, Q0, V0, A0, sys):
     L2 = sys.Lc * sys.Lc
     hh = 0.5 * h * h
     for j in range(1, Q0.shape[0] - 1):
-        d0x = Q0[j, 0] - Q0[j - 1, 0]
-        d0y = Q0[j, 1] - Q0[j - 1, 1]
-        dvx = h * (V0[j, 0] - V0[j - 1, 0])
-        dvy = h * (V0[j, 1] - V0[j - 1, 1])
-        dax = hh * (A0[j, 0] - A0[j - 1, 0])
-        day = hh * (A0[j, 1] - A0[j - 1, 1])
-        f0 = d0x * d0x + d0y * d0y - L2
+        d0x, d0y, d0z = diff3(Q0, j, j - 1)
+        vx, vy, vz = diff3(V0, j, j - 1)
+        ax, ay, az = diff3(A0, j, j - 1)
+        dvx, dvy, dvz = h * vx, h * vy, h * vz
+        dax, day, daz = hh * ax, hh * ay, hh * az
+        f0 = d0x * d0x + d0y * d0y + d0z * d0z - L2
         if abs(f0) <= SWITCH_TOL * L2:
             continue  # on the switch already (a cut ended here, up to round-off): it leaves it
         on0 = f0 > 0.0
-        if _taut(best, d0x, d0y, dvx, dvy, dax, day, L2) == on0:
+        if _taut(best, d0x, d0y, d0z, dvx, dvy, dvz, dax, day, daz, L2) == on0:
             continue
         a, b = 0.0, best
         for _ in range(60):
             x = 0.5 * (a + b)
-            if _taut(x, d0x, d0y, dvx, dvy, dax, day, L2) == on0:
+            if _taut(x, d0x, d0y, d0z, dvx, dvy, dvz, dax, day, daz, L2) == on0:
                 a = x
             else:
                 b = x
@@ -361,9 +424,7 @@ def _slack_onset(t, h, Q0, taut0, taut, sys):
     L2 = sys.Lc * sys.Lc
     for j in range(taut.shape[0]):
         if taut0[j] != 0.0 and taut[j] == 0.0:
-            dx = Q0[j + 1, 0] - Q0[j, 0]
-            dy = Q0[j + 1, 1] - Q0[j, 1]
-            if abs(dx * dx + dy * dy - L2) <= SWITCH_TOL * L2:
+            if abs(string_length2(Q0, j + 1) - L2) <= SWITCH_TOL * L2:
                 return t, j + 1
             return t + h, j + 1
     return t + h, _first_slack(taut)
@@ -374,8 +435,7 @@ def _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0):
     """Arc marks the crawler passed during the step from t (s, length h), located on the step's
     Hermite interpolant, into the monitor ``mon``."""
     Lc = sys.Lc
-    M = Q.shape[0]
-    sig1 = string_coordinate(Q[k - 1, 0], Q[k - 1, 1], Q[k, 0], Q[k, 1], Q[M - 1, 0], Q[M - 1, 1], sys, k)
+    sig1 = crawler_sigma(Q, k, sys)
     for i in range(n_marks(mon)):
         tgt = mark_target(mon, i, k, Lc)
         if not math.isnan(tgt) and (sig0 - tgt) * (sig1 - tgt) <= 0.0 and sig1 != sig0:
@@ -399,19 +459,20 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     n = sys.n
     Lc = sys.Lc
     rows = Y0.shape[0]
+    dims = Y0.shape[1]
     drow, dcol = ACC_DISSIPATED
-    Q0 = np.zeros((M, 2))
-    V0 = np.zeros((M, 2))
-    A0 = np.zeros((M, 2))
-    Q = np.zeros((M, 2))
-    V = np.zeros((M, 2))
-    A = np.zeros((M, 2))
-    tmp = np.zeros((M, 2))
-    Qt = np.zeros((M, 2))
-    Vt = np.zeros((M, 2))
-    Vh = np.zeros((M, 2))
-    D0 = np.zeros((M, 2))
-    D = np.zeros((M, 2))
+    Q0 = np.zeros((M, dims))
+    V0 = np.zeros((M, dims))
+    A0 = np.zeros((M, dims))
+    Q = np.zeros((M, dims))
+    V = np.zeros((M, dims))
+    A = np.zeros((M, dims))
+    tmp = np.zeros((M, dims))
+    Qt = np.zeros((M, dims))
+    Vt = np.zeros((M, dims))
+    Vh = np.zeros((M, dims))
+    D0 = np.zeros((M, dims))
+    D = np.zeros((M, dims))
     taut0 = np.zeros(M - 2)
     taut = np.zeros(M - 2)
     tiny = 1e-9 * Lc
@@ -435,8 +496,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
     switched = False  # whether the last accepted step changed a string's state
     slack_now = False
     if k > 0:
-        sig0 = string_coordinate(Q0[k - 1, 0], Q0[k - 1, 1], Q0[k, 0], Q0[k, 1],
-                                 Q0[M - 1, 0], Q0[M - 1, 1], sys, k)
+        sig0 = crawler_sigma(Q0, k, sys)
     while True:
         if t >= t_stop:
             return Segment(REACHED_T_STOP, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
@@ -463,8 +523,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
             return Segment(FAIL_NOT_FINITE, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
         status = REACHED_T_STOP
         if k > 0:
-            sig1 = string_coordinate(Q[k - 1, 0], Q[k - 1, 1], Q[k, 0], Q[k, 1],
-                                     Q[M - 1, 0], Q[M - 1, 1], sys, k)
+            sig1 = crawler_sigma(Q, k, sys)
             if 0.0 < sig0 < Lc:
                 if sig1 >= Lc or sig1 <= 0.0:
                     target = Lc if sig1 >= Lc else 0.0
@@ -489,7 +548,7 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
                 status == REACHED_T_STOP or t_out[i_out] < t_new):
             x = (t_out[i_out] - t) / h if h > 0.0 else 1.0
             for i in range(M):
-                for c in range(2):
+                for c in range(dims):
                     # velocities from the effective accelerations of the two half kicks (the
                     # constraint's included): the derivative of the position interpolant would
                     # be O(h^2) and, times the orbital speed n R0, spoil the energy
@@ -533,5 +592,4 @@ def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, 
         if status != REACHED_T_STOP:
             return Segment(status, t, Y, h_nom, i_out, n_steps, n_rhs, 0, max_res)
         if k > 0:
-            sig0 = string_coordinate(Q0[k - 1, 0], Q0[k - 1, 1], Q0[k, 0], Q0[k, 1],
-                                     Q0[M - 1, 0], Q0[M - 1, 1], sys, k)
+            sig0 = crawler_sigma(Q0, k, sys)

@@ -63,9 +63,9 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         (2(N+1), 2) (planar: X, Y) or (2(N+1), 3) (X, Y, Z, Z the orbit normal; ``docs/model.md``
         15.1, e.g. ``tetherlib.analysis.dumbbell3d.straight_start``) as in ``SimulationResult.Y``,
         and the crawler's string ``k0`` (0: no crawler). It must satisfy the constraints to 1e-8 m;
-        S0 must then be None. Three columns: the run is integrated in 3D (so far the rigid tether,
-        and the elastic one with ``method="dop853"``, with a free crawler and ``crossing`` elastic
-        or plastic) and the result's states have three columns; two: the planar run, as before.
+        S0 must then be None. Three columns: the run is integrated in 3D (every tether model and
+        either method, with a free crawler (no drive) and ``crossing`` elastic or plastic) and the
+        result's states have three columns; two: the planar run, as before.
     max_output_bytes : float
         Refuse a run whose output arrays would take more memory than this, bytes (default 2 GiB).
     method : {"dop853", "verlet"} or None
@@ -110,9 +110,6 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         sys.taut[:] = run["taut"]
     ctl = control(sys, params, run["rtol"], run["atol"], run["max_step"], run["proj_tol"])
     method = opt.check_method(params, method)
-    if run["Y"].shape[1] == 3 and method == "verlet":
-        raise ValueError("a 3D initial state runs the elastic tether with method='dop853' (the Verlet step "
-                         "is planar so far, docs/model.md 15.9); pass method='dop853'")
     stepper = _CompiledIntegrator(sys, ctl, run["grid"], run["max_steps"], progress and run["t_end"], method,
                                   budget_is_default=max_steps is None, zeta=params.zeta or 0.0,
                                   dims=run["Y"].shape[1])
