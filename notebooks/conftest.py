@@ -4,7 +4,8 @@ The stored outputs come from unperturbed runs (``make notebooks``); nbval compar
 text of a run whose start and tolerances are moved by a relative 1e-12, as another CPU's last
 bits would move them. A printed digit that changes is one another machine would not reproduce:
 print what is stable instead (a bound, an order of magnitude, a rounded value with its spread).
-Only the notebook kernels get the variable; the unit tests in the same process do not.
+Only the notebook kernels get the variable; the unit tests in the same process do not. The kernels also
+load the runs stored with the repository (``tetherlib.analysis.stored_runs``), as ``make reproduce`` does.
 
 The notebooks of ``SLOW_NOTEBOOKS`` are marked ``slow`` (as the slowest unit tests are, with
 ``@pytest.mark.slow``): ``make test`` leaves them out (``-m "not
@@ -14,6 +15,7 @@ import os
 
 import pytest
 
+from tetherlib.analysis import stored_runs
 from tetherlib.model.roundoff import ENV
 
 #: the relative perturbation of every run in a notebook under test
@@ -38,12 +40,16 @@ def pytest_runtest_setup(item):
     if type(item).__name__ != "IPyNbCell":
         yield
         return
-    old = os.environ.get(ENV)
-    os.environ[ENV] = ROUNDOFF
+    # the runs stored with the repository are loaded as in ``make reproduce`` (``tests/test_stored_runs.py``
+    # checks them against the code)
+    values = {ENV: ROUNDOFF, stored_runs.ENV: str(stored_runs.DEFAULT_FOLDER)}
+    old = {name: os.environ.get(name) for name in values}
+    os.environ.update(values)
     try:
         yield
     finally:
-        if old is None:
-            del os.environ[ENV]
-        else:
-            os.environ[ENV] = old
+        for name, value in old.items():
+            if value is None:
+                del os.environ[name]
+            else:
+                os.environ[name] = value

@@ -165,3 +165,28 @@ def test_the_notebooks_get_the_run_cache_unless_no_cache(tmp_path, capsys, monke
     assert seen[True].strip() == "cache: None"
     import os
     assert "TETHERLIB_RUN_CACHE" not in os.environ  # restored afterwards
+
+
+def test_the_notebooks_get_the_stored_runs_and_the_recompute_flag(tmp_path, capsys, monkeypatch):
+    for name in ("TETHERLIB_STORED_RUNS", "TETHERLIB_RECOMPUTE_STORED", "TETHERLIB_RUN_CACHE"):
+        monkeypatch.delenv(name, raising=False)
+    d = tmp_path / "nbs"
+    d.mkdir()
+    _notebook(d / "env.ipynb", "x = 1", "import os\nprint([os.environ.get(v) for v in ('TETHERLIB_STORED_RUNS', "
+              "'TETHERLIB_RECOMPUTE_STORED', 'TETHERLIB_RUN_CACHE')])")
+    seen = {}
+    for flag in ([], ["--no-stored"], ["--recompute-stored"]):
+        out = tmp_path / (flag[0].strip("-") if flag else "plain")
+        assert main(["reproduce", "--notebooks", str(d), "--out", str(out), "--no-site", *flag]) == 0
+        nb = nbformat.read(out / "notebooks" / "env.ipynb", as_version=4)
+        seen[tuple(flag)] = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    stored = str(d.resolve() / "stored")
+    assert seen[()].strip() == repr([stored, None, str((tmp_path / "plain" / "cache").resolve())])
+    assert seen[("--no-stored",)].strip() == repr([None, None, str((tmp_path / "no-stored" / "cache").resolve())])
+    # recomputing: no run cache (it would hand back the runs being made again)
+    assert seen[("--recompute-stored",)].strip() == repr([stored, "1", None])
+    assert main(["reproduce", "--notebooks", str(d), "--out", str(tmp_path / "x"), "--no-stored",
+                 "--recompute-stored"]) == 2
+    assert "--no-stored and --recompute-stored" in capsys.readouterr().err
+    import os
+    assert "TETHERLIB_STORED_RUNS" not in os.environ and "TETHERLIB_RECOMPUTE_STORED" not in os.environ

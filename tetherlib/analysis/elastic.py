@@ -18,19 +18,24 @@ from ..model.params import TetherParams
 from ..model.result import SimulationError, SimulationResult
 from ..model.simulate import simulate
 from ..model.system import build_system
-from . import run_cache
+from . import run_cache, stored_runs
 from .closed_forms import equilibrium_tensions
 from .progress import Progress
 
 
-def run(params: TetherParams, S0, **kwargs) -> tuple[SimulationResult, str]:
+def run(params: TetherParams, S0, stored: bool = False, **kwargs) -> tuple[SimulationResult, str]:
     """``simulate``, a numerical failure returned as (partial result, message) instead of raised.
 
     A run that ends without a failure is taken from, or stored in, the run cache when it is on
     (``TETHERLIB_RUN_CACHE``, set by ``tetherlib reproduce``: :mod:`tetherlib.analysis.run_cache`).
+    ``stored=True``: a run too slow for every ``make reproduce``, loaded from the repository's
+    stored runs when they are on and hold it (:mod:`tetherlib.analysis.stored_runs`).
     """
+    def make():
+        return run_cache.cached(lambda: simulate(params, S0, **kwargs), params, S0, kwargs)[0]
+
     try:
-        return run_cache.cached(lambda: simulate(params, S0, **kwargs), params, S0, kwargs)[0], ""
+        return (stored_runs.stored(make, params, S0, kwargs)[0] if stored else make()), ""
     except SimulationError as err:
         return err.result, str(err).split(";")[0]
 
@@ -144,10 +149,12 @@ def stiff_limit_crossings(params: TetherParams, S0: float, n: int = 10, t_end: f
 # -- predictability -------------------------------------------------------------------------
 
 def twin_divergence(params: TetherParams, S0: float, t_end: float, eps: float = 1e-9,
-                    dt_out: float = 10.0, base: SimulationResult | None = None, **kwargs) -> dict:
+                    dt_out: float = 10.0, base: SimulationResult | None = None, stored: bool = False,
+                    **kwargs) -> dict:
     """Two runs, the second with the subsatellite displaced along-track by ``eps`` m at t = 0.
 
-    ``base``: the unperturbed run if it exists already (same params, S0, t_end and dt_out).
+    ``base``: the unperturbed run if it exists already (same params, S0, t_end and dt_out);
+    ``stored``: both runs from the repository's stored runs when they hold them (:func:`run`).
 
     Returns ``t`` (s), ``d`` (m, the largest distance between corresponding bodies at each common
     output time, until either run ends), ``lyapunov`` (1/s: the slope of ln d fitted where d has
@@ -155,12 +162,12 @@ def twin_divergence(params: TetherParams, S0: float, t_end: float, eps: float = 
     ``e_folding`` (s, 1/lyapunov), ``horizon`` (s: the first time d exceeds 1 m, after which a
     figure is a sample of the motion rather than a prediction; None if never) and the two results.
     """
-    a = base if base is not None else run(params, S0, t_end=t_end, dt_out=dt_out, **kwargs)[0]
+    a = base if base is not None else run(params, S0, t_end=t_end, dt_out=dt_out, stored=stored, **kwargs)[0]
     Y0 = straight_state(params, S0)
     N = params.n_particles
     Y0[N - 1, 1] += eps
     k0 = int(a.k[0])
-    b, _ = run(params, None, t_end=t_end, dt_out=dt_out, initial=(Y0, k0), **kwargs)
+    b, _ = run(params, None, t_end=t_end, dt_out=dt_out, initial=(Y0, k0), stored=stored, **kwargs)
     ga, gb = ~a.is_event, ~b.is_event
     n = min(ga.sum(), gb.sum())
     t = a.t[ga][:n]

@@ -15,7 +15,10 @@ stored notebook recorded for its cells); the executed notebooks, the figures and
 do not depend on the order in which they finish: the time table printed at the end lists every
 notebook by name, and the site is built after all have run. The notebooks' kernels get
 ``TETHERLIB_RUN_CACHE=OUT/cache`` (:mod:`tetherlib.analysis.run_cache`: slow runs stored, keyed by
-parameters and the code's fingerprint, reused by the next run); ``--no-cache`` turns it off.
+parameters and the code's fingerprint, reused by the next run); ``--no-cache`` turns it off. They
+also get ``TETHERLIB_STORED_RUNS=notebooks/stored`` (:mod:`tetherlib.analysis.stored_runs`: the runs
+too slow for every reproduce, stored with the repository and checked against the code by a slow
+test); ``--no-stored`` makes those runs again, ``--recompute-stored`` makes them and rewrites the files.
 """
 from __future__ import annotations
 
@@ -53,6 +56,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-cache", action="store_true",
                         help="make every run again: no run cache (by default the notebooks share slow runs "
                              "through OUT/cache, keyed by parameters and code; deleting it empties it)")
+    parser.add_argument("--no-stored", action="store_true",
+                        help="make the runs stored with the repository (notebooks/stored/) again instead of "
+                             "loading them; nothing is written there")
+    parser.add_argument("--recompute-stored", action="store_true",
+                        help="make the stored runs again and rewrite their files in notebooks/stored/ "
+                             "(with their provenance), then run the notebooks on them")
     parser.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
                         help=f"notebooks run at the same time, each in a worker process (default {DEFAULT_JOBS}; "
                              "1: one after the other in this process)")
@@ -352,29 +361,35 @@ def run(args) -> int:
         for path in paths:
             print(f"{path.name}: {planned[path]}")
         return 0
+    if args.no_stored and args.recompute_stored:
+        return _error("--no-stored and --recompute-stored: give one of them")
     previous = None if args.inplace else out / "timings.json"
-    with _run_cache(None if args.no_cache else out / "cache"):
+    from ..analysis import run_cache, stored_runs
+
+    stored = None if args.no_stored else Path(args.notebooks).resolve() / "stored"
+    # a fresh run cache would hand back the runs being recomputed
+    cache = None if args.no_cache or args.recompute_stored else out / "cache"
+    with _environment(run_cache.ENV, cache), _environment(stored_runs.ENV, stored), \
+            _environment(stored_runs.RECOMPUTE_ENV, "1" if args.recompute_stored else None, force=True):
         return _execute(args, paths, planned, out, fig_dir, nb_dir, previous, t_start, tqdm)
 
 
 @contextlib.contextmanager
-def _run_cache(folder: Path | None):
-    """``TETHERLIB_RUN_CACHE`` set to ``folder`` for the notebook kernels started meanwhile (left as
-    it is when already set; None: unset, the cache off), restored afterwards."""
-    from ..analysis.run_cache import ENV
-
-    old = os.environ.get(ENV)
-    if folder is None:
-        os.environ.pop(ENV, None)
-    elif old is None:
-        os.environ[ENV] = str(folder)
+def _environment(name: str, value, force: bool = False):
+    """The variable ``name`` set to ``value`` for the notebook kernels started meanwhile (left as it
+    is when already set, unless ``force``; None: unset, what it turns on off), restored afterwards."""
+    old = os.environ.get(name)
+    if value is None:
+        os.environ.pop(name, None)
+    elif old is None or force:
+        os.environ[name] = str(value)
     try:
         yield
     finally:
         if old is None:
-            os.environ.pop(ENV, None)
+            os.environ.pop(name, None)
         else:
-            os.environ[ENV] = old
+            os.environ[name] = old
 
 
 def _execute(args, paths, planned, out, fig_dir, nb_dir, previous, t_start, tqdm) -> int:
