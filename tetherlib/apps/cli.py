@@ -58,7 +58,7 @@ def param_help(p: Param, as_lists: bool = False) -> str:
     model it belongs to."""
     parts = [interval(p)] if p.kind != "choice" else ([", ".join(p.choices)] if as_lists else [])
     if p.default is not None:
-        parts.append(f"default {p.default if isinstance(p.default, str) else format(p.default, '.12g')}")
+        parts.append(f"default {p.default if isinstance(p.default, (str, bool)) else format(p.default, '.12g')}")
     elif p.unset is not None:
         parts.append(f"default {p.unset:g} ({p.unset_from})")
     elif p.unset_from:
@@ -91,7 +91,17 @@ def add_param_arguments(p: argparse.ArgumentParser, as_lists: bool = False) -> N
 
 def param_type(name: str) -> type:
     """The type a flag's value is parsed as: int, float, or str for an option."""
-    return {"int": int, "real": float, "choice": str}[PARAM[name].kind]
+    return {"int": int, "real": float, "choice": str, "bool": _bool}[PARAM[name].kind]
+
+
+def _bool(text: str) -> bool:
+    """A flag's True/False: true, false, on, off, yes, no, 1, 0 (any case)."""
+    t = str(text).strip().lower()
+    if t in ("true", "on", "yes", "1"):
+        return True
+    if t in ("false", "off", "no", "0"):
+        return False
+    raise argparse.ArgumentTypeError(f"{text!r} is not true or false")
 
 
 def params_of(args) -> TetherParams:

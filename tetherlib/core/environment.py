@@ -28,7 +28,8 @@ from numba import njit
 
 from .gravity import applied as gravity_applied
 from .gravity import exact_difference3
-from .system import ENV_AIR, ENV_ORBIT, GRAV_EXACT
+from . import j2
+from .system import ENV_AIR, ENV_J2, ENV_ORBIT, GRAV_EXACT
 
 #: slots of ``System.orbit``
 ORB_A, ORB_E, ORB_NK, ORB_M0 = 0, 1, 2, 3
@@ -169,6 +170,11 @@ def applied_accel(t, pos, vel, sys, out):
 def applied(t, pos, vel, sys, out):
     """Accelerations (M, D) of gravity, the eccentric frame's inertial terms and drag, m/s^2;
     the powers the balance books into ``sys.env_pw`` (module docstring)."""
+    if sys.env & ENV_J2:  # no drag with J2 (refused), nothing to book
+        j2.applied(t, pos, vel, sys, out)
+        sys.env_pw[0] = 0.0
+        sys.env_pw[1] = 0.0
+        return
     M = pos.shape[0]
     three = pos.shape[1] == 3
     mu = sys.mu

@@ -40,6 +40,7 @@ TETHER_SLACK = 2  #: inextensible strings that can go slack (unilateral constrai
 # the orbit and the air (``tetherlib.core.environment``): bits of ``System.env``
 ENV_ORBIT = 1  #: an eccentric reference orbit (the frame's rate and radius change with time)
 ENV_AIR = 2  #: air drag
+ENV_J2 = 4  #: J2 on an inclined orbit: the LVLH frame of a J2 reference orbit (``tetherlib.core.j2``)
 
 # accumulator slots (row offset from 2M, column): energies in J
 ACC_ROWS = 2  #: accumulator rows a model with any of them appends
@@ -119,6 +120,13 @@ class System(NamedTuple):
     air_ws : ndarray (AIR_WS_ROWS, N + 1)
         Scratch rows of the strings' drag (``tetherlib.core.environment``): contiguous copies of
         the positions and velocities and the strings' forces, so that its loop runs in SIMD lanes.
+    j2_tab : ndarray (K, 3, 8)
+        With ``ENV_J2``: the J2 reference orbit's septic Hermite coefficients per interval, m
+        (``tetherlib.core.j2``; one zero interval otherwise).
+    j2_par : ndarray (``tetherlib.core.j2.J2_SLOTS``,)
+        The table's node spacing (s), J2, the equatorial radius (m), its number of intervals.
+    j2_ws : ndarray (``tetherlib.core.j2.WS_ROWS``, 3)
+        The frame of the last evaluation (``tetherlib.core.j2.frame``).
     """
 
     m: np.ndarray
@@ -148,6 +156,9 @@ class System(NamedTuple):
     cda: np.ndarray
     env_pw: np.ndarray
     air_ws: np.ndarray
+    j2_tab: np.ndarray
+    j2_par: np.ndarray
+    j2_ws: np.ndarray
 
     @property
     def n_particles(self) -> int:

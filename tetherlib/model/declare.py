@@ -72,7 +72,7 @@ MSIS = When("atmosphere", "in", ("msis",), "atmosphere='msis'")
 class Param:
     """One parameter: a field of ``TetherParams``.
 
-    ``kind`` is ``"real"``, ``"int"`` or ``"choice"`` (choices and their meanings:
+    ``kind`` is ``"real"``, ``"int"``, ``"bool"`` or ``"choice"`` (choices and their meanings:
     ``options.OPTIONS``). ``low``/``high`` bound a number (``high_open``: ``< high``); a bound
     naming another field (``"length"``) is checked by ``TetherParams``' rules. ``default`` is the
     dataclass default; for a field left None the model uses ``unset`` (``unset_from`` says where it
@@ -119,6 +119,8 @@ class Param:
         """The allowed values in words: ``1000 <= altitude <= 1e+09 m``, ``one of 'paper', 'conserve'``."""
         if self.kind == "choice":
             return "one of " + ", ".join(map(repr, self.choices))
+        if self.kind == "bool":
+            return "True or False"
         text = f"{num(self.low)} <= {self.name} {'<' if self.high_open else '<='} {num(self.high)}"
         return f"{text} {self.unit}" if self.unit else text
 
@@ -130,6 +132,10 @@ class Param:
             if value not in self.choices:
                 raise ValueError(f"{name}={value!r} is not allowed; choose one of {', '.join(map(repr, self.choices))}")
             return value
+        if self.kind == "bool":
+            if not isinstance(value, (bool, np.bool_)) and value not in (0, 1):
+                raise ValueError(f"{name}={value!r} must be True or False")
+            return bool(value)
         if self.kind == "int":
             whole = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
             if not whole or not self.low <= value <= self.high:
@@ -207,6 +213,10 @@ PARAMS: tuple[Param, ...] = (
        "else altitude is the perigee's", "", 0.0, 0.0, 1.0, high_open=True),
     _p("true_anomaly", "orbit", "true anomaly of the reference orbit at t = 0; 0: the run starts at perigee",
        "rad", 0.0, -2 * math.pi, 2 * math.pi, when=ECCENTRIC),
+    _p("inclination", "orbit", "inclination of the reference orbit to the equator; it matters with j2 only (a "
+       "Kepler orbit's dynamics do not depend on it)", "deg", 0.0, 0.0, 180.0),
+    _p("j2", "orbit", "the Earth's oblateness J2 on every body, in the frame of a J2 reference orbit that starts "
+       "at its ascending node (a 3D run; gravity='exact', no atmosphere, no drive)", "", False, kind="bool"),
     _p("atmosphere", "atmosphere", "air drag model, the air at rest in the inertial frame", "",
        opt.default("atmosphere"), **_CHOICE),
     _p("air_density", "atmosphere", "the air density everywhere", "kg/m^3", None, 0.0, 10.0, when=CONSTANT,

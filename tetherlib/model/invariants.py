@@ -221,3 +221,66 @@ def to_inertial_orbit(Y: np.ndarray, m: np.ndarray, ref: np.ndarray):
         pos.append(Y[..., :M, 2])
         vel.append(Y[..., M:2 * M, 2])
     return np.stack(pos, axis=-1), np.stack(vel, axis=-1)
+
+
+# -- J2 on an inclined orbit (``docs/model.md`` 16.6): ``fr`` (n, WS_ROWS, 3) the frames of
+# ``tetherlib.core.j2.frames`` at the samples (origin R, V in the inertial frame, the axes, omega)
+
+def _j2_offsets(Y: np.ndarray, m: np.ndarray, fr: np.ndarray):
+    """Inertial offsets of every body from the origin, rho_E (m) and u_E = C (omega x rho + rho')
+    (m/s), (n, M, 3)."""
+    from ..core import j2 as cj2
+    M = m.shape[0]
+    rho, vel = Y[:, :M, :], Y[:, M:2 * M, :]
+    u = vel + np.cross(fr[:, None, cj2.WS_W, :], rho)
+    axes = fr[:, cj2.WS_X:cj2.WS_Z + 1, :]  # axes[n, k] the inertial vector of LVLH axis k
+    return np.einsum("nmk,nkc->nmc", rho, axes), np.einsum("nmk,nkc->nmc", u, axes)
+
+
+def _potential_j2(p: np.ndarray, mu: float, j2: float, re: float) -> np.ndarray:
+    r2 = np.sum(p * p, axis=-1)
+    return 0.5 * mu * j2 * re * re * (3.0 * p[..., 2] ** 2 / r2 - 1.0) / (r2 * np.sqrt(r2))
+
+
+def energy_j2(Y: np.ndarray, m: np.ndarray, mu: float, j2: float, re: float, fr: np.ndarray) -> np.ndarray:
+    """Inertial energy (kinetic + central + J2 potential) minus its value for all the mass at the
+    origin at t = 0, J: conserved by the free tether (the J2 field is static in the inertial frame).
+
+    sum m [E_o(t) - E_o(0) + V_o . u + |u|^2 / 2 + U(R + rho) - U(R)]: the origin's own energy E_o
+    (which the table's polynomial keeps to ~1e-12 relative, not exactly) is kept, so the sum is
+    the bodies' energy; the central part of U(R + rho) - U(R) cancellation-free as in
+    :func:`energy_orbit`."""
+    from ..core import j2 as cj2
+    R, V = fr[:, cj2.WS_R, :], fr[:, cj2.WS_V, :]
+    r = fr[:, cj2.WS_RH, 0]
+    rE, uE = _j2_offsets(Y, m, fr)
+    M = m.shape[0]
+    X, Yp, Z = Y[:, :M, 0], Y[:, :M, 1], Y[:, :M, 2]
+    rc = r[:, None]
+    rb = np.sqrt((rc + X) ** 2 + Yp * Yp + Z * Z)
+    dr = -(2.0 * rc * X + X * X + Yp * Yp + Z * Z) / (rc + rb)  # r - rb
+    du_j2 = _potential_j2(R[:, None, :] + rE, mu, j2, re) - _potential_j2(R, mu, j2, re)[:, None]
+    body = (np.einsum("nc,nmc->nm", V, uE) + 0.5 * np.sum(uE * uE, axis=-1) - mu * dr / (rb * rc) + du_j2)
+    e_o = (0.5 * np.sum((V - V[0]) * (V + V[0]), axis=-1) + mu * (r - r[0]) / (r * r[0])
+           + _potential_j2(R, mu, j2, re) - _potential_j2(R[:1], mu, j2, re))
+    return np.sum(m * (body + e_o[:, None]), axis=-1)
+
+
+def angular_momentum_j2(Y: np.ndarray, m: np.ndarray, fr: np.ndarray) -> np.ndarray:
+    """Inertial angular momentum about the pole (z), minus its value for all the mass at the
+    origin at t = 0, kg m^2/s: conserved by the free tether (the J2 field is axisymmetric)."""
+    from ..core import j2 as cj2
+    R, V = fr[:, cj2.WS_R, :], fr[:, cj2.WS_V, :]
+    rE, uE = _j2_offsets(Y, m, fr)
+    hz = R[:, 0] * V[:, 1] - R[:, 1] * V[:, 0]
+    h_o = hz - hz[0]
+    body = (R[:, None, 0] * uE[..., 1] - R[:, None, 1] * uE[..., 0] + rE[..., 0] * V[:, None, 1]
+            - rE[..., 1] * V[:, None, 0] + rE[..., 0] * uE[..., 1] - rE[..., 1] * uE[..., 0])
+    return np.sum(m * (body + h_o[:, None]), axis=-1)
+
+
+def to_inertial_j2(Y: np.ndarray, m: np.ndarray, fr: np.ndarray):
+    """Earth-centred inertial positions and velocities (n, M, 3), m and m/s, the pole along z."""
+    from ..core import j2 as cj2
+    rE, uE = _j2_offsets(Y, m, fr)
+    return fr[:, None, cj2.WS_R, :] + rE, fr[:, None, cj2.WS_V, :] + uE

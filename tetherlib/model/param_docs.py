@@ -17,13 +17,15 @@ def interval(p: Param) -> str:
     """The allowed values: ``[1, 1e+08]``, ``[0, 1)``, ``[0, length]``; the choices of an option."""
     if p.kind == "choice":
         return ", ".join(f"`{c}`" for c in p.choices)
+    if p.kind == "bool":
+        return "`True`, `False`"
     return f"[{num(p.low)}, {num(p.high)}{')' if p.high_open else ']'}"
 
 
 def default_text(p: Param, none: str = "None") -> str:
     """The default in words: ``400000``, ``'paper'``, ``None: 5e+04 (options.AXIAL_STIFFNESS)``."""
     if p.default is not None:
-        return repr(p.default) if isinstance(p.default, str) else f"{p.default:.12g}"
+        return repr(p.default) if isinstance(p.default, (str, bool)) else f"{p.default:.12g}"
     if p.unset is not None:
         return f"{none}: {p.unset:g} ({p.unset_from})"
     if p.needed:
@@ -35,7 +37,7 @@ def _type(p: Param) -> str:
     if p.kind == "choice":
         text = "{" + ", ".join(f'"{c}"' for c in p.choices) + "}"
     else:
-        text = "int" if p.kind == "int" else "float"
+        text = {"int": "int", "bool": "bool"}.get(p.kind, "float")
     return text + (" or None" if p.default is None else "")
 
 

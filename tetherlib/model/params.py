@@ -42,6 +42,20 @@ RANGES = {p.name: (p.low, p.high, p.unit) for p in PARAMS
 MIN_PARTICLE_MASS = 1.0e-9  #: kg, lightest interior particle rho * Lc (the chain solve needs it)
 
 
+#: j2=True with these fields: what it needs (``docs/model.md`` 16.6)
+_J2_NEEDS = (("gravity", "exact", "the J2 frame takes gravity exactly, the central part as a difference"),
+             ("atmosphere", "none", "the drag kernel assumes the planar frame's rate"),
+             ("drive", "none", "drives are planar (docs/model.md 15.9)"),
+             ("crossing", "elastic", "or 'plastic': the printed Eqs. 14-15 are planar"))
+
+
+def _check_j2(p) -> None:
+    for name, want, why in _J2_NEEDS:
+        value = getattr(p, name)
+        if value != want and not (name == "crossing" and value == "plastic"):
+            raise ValueError(f"{name}={value!r} with j2=True is not built: use {name}={want!r} ({why})")
+
+
 @dataclass(frozen=True)
 class TetherParams:
     """A flexible tether of N particles joined by massless strings (rigid or elastic), with a crawler.
@@ -81,6 +95,8 @@ class TetherParams:
     friction_viscous: float = default("friction_viscous")
     eccentricity: float = default("eccentricity")
     true_anomaly: float = default("true_anomaly")
+    inclination: float = default("inclination")
+    j2: bool = default("j2")
     atmosphere: str = default("atmosphere")
     air_density: float | None = default("air_density")
     f107: float | None = default("f107")
@@ -109,6 +125,8 @@ class TetherParams:
             raise ValueError("crossing='paper' (the printed Eqs. 14-15) is written for rigid strings; "
                              f"with tether={self.tether!r} choose crossing='elastic' or 'plastic'")
         dr.check_rules(self)
+        if self.j2:
+            _check_j2(self)
         n, rho = self.n_particles, self.line_density
         m = np.full(n, rho * self.string_length)
         m[0], m[-1] = self.m_mother, self.m_sub

@@ -219,9 +219,21 @@ class SimulationResult:
     def inertial(self) -> tuple[np.ndarray, np.ndarray]:
         """Earth-centred inertial positions and velocities (n, M, D), m and m/s."""
         p = self.params
+        if getattr(p, "j2", False):
+            return inv.to_inertial_j2(self.Y, self.masses, self.j2_frames())
         if p.eccentricity > 0.0:
             return inv.to_inertial_orbit(self.Y, self.masses, self.reference_orbit())
         return inv.to_inertial(self.Y, self.t, self.masses, p.mean_motion, p.orbit_radius)
+
+    def j2_frames(self) -> np.ndarray:
+        """With j2: the J2 reference orbit's frame at the sample times (n, WS_ROWS, 3): its origin's
+        inertial R (m), V (m/s), the LVLH axes, omega (rad/s) (``tetherlib.core.j2.frame``)."""
+        from ..core import j2 as cj2
+        from .j2_orbit import reference_table
+        coef, par = reference_table(self.params, float(self.t[-1]))
+        out = np.zeros((self.t.size, cj2.WS_ROWS, 3))
+        cj2.frames(np.ascontiguousarray(self.t, dtype=float), coef, par, float(self.params.mu), out)
+        return out
 
     def reference_orbit(self) -> np.ndarray:
         """The reference orbit at the sample times (n, 5): radius r (m), r' (m/s), true anomaly

@@ -21,8 +21,9 @@ from ..core import monitor as cm
 from ..core.crossing import STUCK, cross_joint
 from ..core.dynamics import crawler_sigma, diagnose, drive_forces
 from ..core.geometry import bend_angle, joint_geometry
+from ..core import j2 as cj2
 from ..core.environment import reference_states
-from ..core.system import (ACC_AIR, ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRAME, ACC_FRICTION, ENV_ORBIT, DRIVE_NONE, DRIVE_SPEED, GRAV_LINEAR,
+from ..core.system import (ACC_AIR, ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRAME, ACC_FRICTION, ENV_J2, ENV_ORBIT, DRIVE_NONE, DRIVE_SPEED, GRAV_LINEAR,
                            TETHER_SLACK, System)
 from . import drive as md
 from . import invariants as inv
@@ -395,7 +396,14 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
     strain = np.zeros(ts.size)
     if params.tether == "elastic":
         strain = inv.strain_energy(Ys, N, params.string_length, params.EA)
-    if sys.env & ENV_ORBIT:  # the frame's radius and rate at every sample
+    if sys.env & ENV_J2:  # the J2 frame at every sample (docs/model.md 16.6)
+        fr = np.zeros((ts.size, cj2.WS_ROWS, 3))
+        cj2.frames(np.ascontiguousarray(ts), sys.j2_tab, sys.j2_par, sys.mu, fr)
+        j2, re = sys.j2_par[cj2.J2_J2], sys.j2_par[cj2.J2_RE]
+        energy = inv.energy_j2(Ys, m, mu, j2, re, fr)
+        angular_momentum = inv.angular_momentum_j2(Ys, m, fr)
+        jacobi = energy.copy()  # no rotating-frame integral: gravity is exact
+    elif sys.env & ENV_ORBIT:  # the frame's radius and rate at every sample
         ref = np.zeros((ts.size, 5))
         reference_states(np.ascontiguousarray(ts), sys.orbit, sys.mu, ref)
         energy = inv.energy_orbit(Ys, m, mu, ref)

@@ -105,7 +105,8 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     run = _validate(params, S0, t_end, dt_out, rtol * (1.0 + eps), atol, max_step, proj_tol, max_steps,
                     max_output_bytes, initial)
     wall0 = time.perf_counter()
-    sys = build_system(params, with_crawler=run["k"] > 0, S0=run["S0"], dims=run["Y"].shape[1])
+    sys = build_system(params, with_crawler=run["k"] > 0, S0=run["S0"], dims=run["Y"].shape[1],
+                       t_end=run["t_end"])
     if run["taut"] is not None:
         sys.taut[:] = run["taut"]
     ctl = control(sys, params, run["rtol"], run["atol"], run["max_step"], run["proj_tol"])
@@ -243,6 +244,8 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
         if S0 is not None:
             k, joined = starting_string(params, S0, Y)  # from positions only: before the slip
             Y = drive.start_moving(params, Y, drive.initial_slip(params, S0, Y, k))
+        if params.j2:  # J2 on an inclined orbit pushes out of the plane: the straight start in 3D
+            Y = np.column_stack([Y, np.zeros(Y.shape[0])])
     return {"S0": S0, "t_end": t_end, "rtol": rtol, "atol": atol, "proj_tol": proj_tol,
             "max_step": max_step, "max_steps": int(max_steps), "grid": output_grid(t_end, dt_out),
             "Y": Y, "k": int(k), "joined": joined, "taut": taut}

@@ -10,8 +10,10 @@ import math
 import numpy as np
 
 from ..core import environment as environment_core
+from ..core import j2 as j2_core
 from ..core import system as cs
-from . import atmosphere
+from . import atmosphere, j2_orbit
+from . import options as opt
 from .drive import parameters as drive_parameters
 from .params import TetherParams
 
@@ -25,7 +27,7 @@ CODES = {
 
 
 def build_system(params: TetherParams, with_crawler: bool = True, S0: float | None = None,
-                 dims: int = 2) -> cs.System:
+                 dims: int = 2, t_end: float | None = None) -> cs.System:
     """The kernels' view of ``params``.
 
     Parameters
@@ -41,6 +43,9 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
         Columns of the states the system will integrate: 2 (X, Y; the orbit plane) or 3 (X, Y, Z;
         Z the orbit normal, ``docs/model.md`` 15.1), which size the multiplier work arrays. Three
         only for the models converted to 3D (the rigid and the elastic tether, free crawler).
+    t_end : float or None
+        With j2: the time (s) the J2 reference orbit's table must reach (None: ``options.T_END``);
+        its nodes do not depend on it (``tetherlib.model.j2_orbit``).
 
     Returns
     -------
@@ -72,7 +77,10 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
         ws = np.zeros((7, ws.shape[1]))
         lam = np.zeros(params.n_particles + 2)
         n_acc = cs.ACC_ROWS
-    env = environment(params)
+    if params.j2 and dims != 3:
+        raise ValueError("j2=True needs a 3D state (3 columns): J2 on an inclined orbit pushes the tether "
+                         "out of the plane (docs/model.md 16.6)")
+    env = environment(params, t_end)
     if env["env"]:
         n_acc = cs.ACC_ROWS_ENV
     return cs.System(
@@ -137,10 +145,16 @@ def series_reach(air: np.ndarray, coef: np.ndarray, length: float, fit_error: fl
     return 0.0
 
 
-def environment(params: TetherParams) -> dict:
-    """The ``System`` fields of the orbit and the air (``tetherlib.core.environment``)."""
+def environment(params: TetherParams, t_end: float | None = None) -> dict:
+    """The ``System`` fields of the orbit, the air and J2 (``tetherlib.core.environment``,
+    ``tetherlib.core.j2``); ``t_end`` (s, None: ``options.T_END``) the J2 table's reach."""
     orbit = orbit_elements(params)
     bits = cs.ENV_ORBIT if params.eccentricity > 0.0 else 0
+    j2_tab, j2_par = np.zeros((1, 3, 8)), np.zeros(j2_core.J2_SLOTS)
+    if params.j2:
+        # the J2 frame replaces the Keplerian one (ENV_ORBIT's reference_state is not used)
+        bits = cs.ENV_J2
+        j2_tab, j2_par = j2_orbit.reference_table(params, opt.T_END if t_end is None else t_end)
     air = np.zeros(environment_core.AIR_SLOTS)
     air_rho = np.zeros(1)
     cda = np.zeros(params.n_particles + 1)
@@ -158,4 +172,4 @@ def environment(params: TetherParams) -> dict:
         cda[params.n_particles] = 0.5 * cd * drag["area_crawler"]
     air_ws = np.zeros((environment_core.AIR_WS_ROWS, params.n_particles + 1 if drag is not None else 1))
     return {"env": bits, "orbit": orbit, "air": air, "air_rho": air_rho, "cda": cda, "env_pw": np.zeros(2),
-            "air_ws": air_ws}
+            "air_ws": air_ws, "j2_tab": j2_tab, "j2_par": j2_par, "j2_ws": np.zeros((j2_core.WS_ROWS, 3))}
