@@ -5,7 +5,8 @@ The frame's origin moves on a reference orbit R(t) integrated under central grav
 Earth-centred inertial frame (pole = inertial z) by the model layer
 (``tetherlib.model.j2_orbit``), which hands the kernel a table: on every interval [t_i, t_i + dt]
 of a uniform grid the septic Hermite polynomial of R matching R, V, A = g(R) and the jerk
-J = (grad g) V at both ends, ``System.j2_tab`` (K, 3, 8), coefficients in s = (t - t_i) / dt.
+J = (grad g) V at both ends, ``System.j2_tab`` (K, 3, 9), coefficients in s = (t - t_i) / dt
+(slot 8: the low part of R(t_i), the reference orbit carried in compensated sums).
 
 The kernel takes the polynomial, not the orbit, as the origin's motion: R, R', R'', R''' at t are
 the polynomial's, and the frame (X = R/|R|, Z = H/|H| with H = R x R', Y = Z x X), its angular
@@ -94,12 +95,16 @@ def frame(t, tab, par, mu, ws):
         p1 = 0.0
         p2 = 0.0
         p3 = 0.0
-        for j in range(6, -1, -1):
+        for j in range(6, 0, -1):
             p3 = p3 * s + p2  # P'''/6, P''/2, P', P
             p2 = p2 * s + p1
             p1 = p1 * s + p0
             p0 = p0 * s + q[j]
-        ws[WS_R, c] = p0
+        p3 = p3 * s + p2  # the last step with the low part q[8] of R(t_i) in place of q[0] ...
+        p2 = p2 * s + p1
+        p1 = p1 * s + p0
+        p0 = p0 * s + q[8]
+        ws[WS_R, c] = q[0] + p0  # ... then its high part: the small terms summed first
         ws[WS_V, c] = p1 / dt
         ws[WS_A, c] = 2.0 * p2 / (dt * dt)
         ws[WS_J, c] = 6.0 * p3 / (dt * dt * dt)

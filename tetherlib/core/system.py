@@ -120,7 +120,7 @@ class System(NamedTuple):
     air_ws : ndarray (AIR_WS_ROWS, N + 1)
         Scratch rows of the strings' drag (``tetherlib.core.environment``): contiguous copies of
         the positions and velocities and the strings' forces, so that its loop runs in SIMD lanes.
-    j2_tab : ndarray (K, 3, 8)
+    j2_tab : ndarray (K, 3, 9)
         With ``ENV_J2``: the J2 reference orbit's septic Hermite coefficients per interval, m
         (``tetherlib.core.j2``; one zero interval otherwise).
     j2_par : ndarray (``tetherlib.core.j2.J2_SLOTS``,)

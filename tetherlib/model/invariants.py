@@ -242,14 +242,15 @@ def _potential_j2(p: np.ndarray, mu: float, j2: float, re: float) -> np.ndarray:
     return 0.5 * mu * j2 * re * re * (3.0 * p[..., 2] ** 2 / r2 - 1.0) / (r2 * np.sqrt(r2))
 
 
-def energy_j2(Y: np.ndarray, m: np.ndarray, mu: float, j2: float, re: float, fr: np.ndarray) -> np.ndarray:
+def energy_j2(Y: np.ndarray, m: np.ndarray, mu: float, j2: float, re: float, fr: np.ndarray,
+              e_o: np.ndarray) -> np.ndarray:
     """Inertial energy (kinetic + central + J2 potential) minus its value for all the mass at the
     origin at t = 0, J: conserved by the free tether (the J2 field is static in the inertial frame).
 
-    sum m [E_o(t) - E_o(0) + V_o . u + |u|^2 / 2 + U(R + rho) - U(R)]: the origin's own energy E_o
-    (which the table's polynomial keeps to ~1e-12 relative, not exactly) is kept, so the sum is
-    the bodies' energy; the central part of U(R + rho) - U(R) cancellation-free as in
-    :func:`energy_orbit`."""
+    sum m [E_o(t) - E_o(0) + V_o . u + |u|^2 / 2 + U(R + rho) - U(R)]: the origin's own energy
+    change ``e_o`` (J/kg, ``tetherlib.model.j2_orbit.origin_invariants``; the table's polynomial
+    keeps it to ~1e-13 relative, not exactly) is kept, so the sum is the bodies' energy; the
+    central part of U(R + rho) - U(R) cancellation-free as in :func:`energy_orbit`."""
     from ..core import j2 as cj2
     R, V = fr[:, cj2.WS_R, :], fr[:, cj2.WS_V, :]
     r = fr[:, cj2.WS_RH, 0]
@@ -261,19 +262,16 @@ def energy_j2(Y: np.ndarray, m: np.ndarray, mu: float, j2: float, re: float, fr:
     dr = -(2.0 * rc * X + X * X + Yp * Yp + Z * Z) / (rc + rb)  # r - rb
     du_j2 = _potential_j2(R[:, None, :] + rE, mu, j2, re) - _potential_j2(R, mu, j2, re)[:, None]
     body = (np.einsum("nc,nmc->nm", V, uE) + 0.5 * np.sum(uE * uE, axis=-1) - mu * dr / (rb * rc) + du_j2)
-    e_o = (0.5 * np.sum((V - V[0]) * (V + V[0]), axis=-1) + mu * (r - r[0]) / (r * r[0])
-           + _potential_j2(R, mu, j2, re) - _potential_j2(R[:1], mu, j2, re))
     return np.sum(m * (body + e_o[:, None]), axis=-1)
 
 
-def angular_momentum_j2(Y: np.ndarray, m: np.ndarray, fr: np.ndarray) -> np.ndarray:
+def angular_momentum_j2(Y: np.ndarray, m: np.ndarray, fr: np.ndarray, h_o: np.ndarray) -> np.ndarray:
     """Inertial angular momentum about the pole (z), minus its value for all the mass at the
-    origin at t = 0, kg m^2/s: conserved by the free tether (the J2 field is axisymmetric)."""
+    origin at t = 0, kg m^2/s: conserved by the free tether (the J2 field is axisymmetric);
+    ``h_o`` the origin's own change (m^2/s, as ``e_o`` of :func:`energy_j2`)."""
     from ..core import j2 as cj2
     R, V = fr[:, cj2.WS_R, :], fr[:, cj2.WS_V, :]
     rE, uE = _j2_offsets(Y, m, fr)
-    hz = R[:, 0] * V[:, 1] - R[:, 1] * V[:, 0]
-    h_o = hz - hz[0]
     body = (R[:, None, 0] * uE[..., 1] - R[:, None, 1] * uE[..., 0] + rE[..., 0] * V[:, None, 1]
             - rE[..., 1] * V[:, None, 0] + rE[..., 0] * uE[..., 1] - rE[..., 1] * uE[..., 0])
     return np.sum(m * (body + h_o[:, None]), axis=-1)

@@ -26,7 +26,7 @@ from ..core import j2 as cj2
 from .params import TetherParams
 
 J2_EARTH = 1.08262668e-3  #: the Earth's J2 (EGM2008's C20 = -4.84165e-4 times -sqrt 5)
-NODE_DT = 20.0  #: s, spacing of the table's nodes
+NODE_DT = 20.0  #: s, spacing of the table's nodes 
 SUBSTEPS = 2  #: integration steps per node interval (STEP = NODE_DT / SUBSTEPS = 10 s)
 
 _A = np.ascontiguousarray(tab.A[:tab.N_STAGES, :tab.N_STAGES])
@@ -58,7 +58,9 @@ def _f(y, mu, j2, re, out):
 def integrate_nodes(y0, n_nodes, h, substeps, mu, j2, re, A, B, C):
     """States (n_nodes, 6) at t = i h substeps, fixed-step DOP853 of step h (s) from y0."""
     out = np.empty((n_nodes, 6))
+    lo_out = np.zeros((n_nodes, 6))
     y = y0.copy()
+    lo = np.zeros(6)  # compensated summation: y + lo carries the state beyond one double's ulp
     out[0] = y
     K = np.empty((B.shape[0], 6))
     ys = np.empty(6)
@@ -75,9 +77,13 @@ def integrate_nodes(y0, n_nodes, h, substeps, mu, j2, re, A, B, C):
                 acc = 0.0
                 for s in range(B.shape[0]):
                     acc += B[s] * K[s, c]
-                y[c] += h * acc
+                inc = h * acc + lo[c]
+                hi = y[c] + inc
+                lo[c] = inc - (hi - y[c])  # Fast2Sum (|y| > |inc|)
+                y[c] = hi
         out[i] = y
-    return out
+        lo_out[i] = lo
+    return out, lo_out
 
 
 def _hermite_matrix() -> np.ndarray:
@@ -89,27 +95,36 @@ def _hermite_matrix() -> np.ndarray:
     return np.linalg.inv(M)
 
 
-def table_from_nodes(nodes: np.ndarray, dt: float, mu: float, j2: float, re: float) -> np.ndarray:
-    """``System.j2_tab`` (K, 3, 8) from node states (K + 1, 6) dt (s) apart: each interval's septic
-    Hermite coefficients in s (module docstring)."""
+def table_from_nodes(nodes: np.ndarray, low: np.ndarray, dt: float, mu: float, j2: float, re: float) -> np.ndarray:
+    """``System.j2_tab`` (K, 3, 9) from node states (K + 1, 6) dt (s) apart and their low parts
+    ``low`` (the compensated sums' remainders): each interval's septic Hermite coefficients in s,
+    slot 8 the low part of R at the interval's start (module docstring)."""
     n = nodes.shape[0]
-    d = np.zeros((n, 4, 3))  # R, V dt, A dt^2, J dt^3 at every node
+    raw = np.zeros((n, 4, 3))  # R, V, A, J at every node
     a, jk = np.zeros(3), np.zeros(3)
     for i in range(n):
         cj2.gravity_and_jerk(nodes[i, :3], nodes[i, 3:], mu, j2, re, a, jk)
-        d[i] = (nodes[i, :3], nodes[i, 3:] * dt, a * dt * dt, jk * dt ** 3)
-    lo, hi = d[:-1], d[1:]
-    c = np.zeros((n - 1, 3, 8))
+        raw[i] = (nodes[i, :3], nodes[i, 3:], a, jk)
+    scale = dt ** np.arange(4.0)[None, :, None]  # derivatives in s: R, V dt, A dt^2, J dt^3
+    lo = raw[:-1] * scale
+    c = np.zeros((n - 1, 3, 9))
     fact = np.array([1.0, 1.0, 2.0, 6.0])
     c[:, :, :4] = np.transpose(lo / fact[None, :, None], (0, 2, 1))
-    # derivatives at s = 1 of the low part, subtracted from the node's
-    rest = np.zeros((n - 1, 4, 3))
+    # the conditions at s = 1 as the change of each node quantity over the interval minus the low
+    # coefficients' share, in extended precision: rounded to doubles (~1e-11 m at ~1e5 m for the
+    # position's) they would make the polynomial wiggle within dt, an acceleration ~100 x that /
+    # dt^2 that every body would feel; R's and V's low parts (compensated sums) included
+    ld = np.longdouble
+    rhs = raw[1:].astype(ld) - raw[:-1].astype(ld)
+    rhs[:, 0] += low[1:, :3].astype(ld) - low[:-1, :3].astype(ld)
+    rhs[:, 1] += low[1:, 3:].astype(ld) - low[:-1, 3:].astype(ld)
+    rhs *= scale.astype(ld)
     for dd in range(4):
-        for k in range(4):
-            if k >= dd:
-                rest[:, dd] += math.perm(k, dd) * c[:, :, k]
-    rhs = hi - rest
-    c[:, :, 4:] = np.einsum("jd,ndc->ncj", _hermite_matrix(), rhs)
+        for k in range(dd + 1, 4):
+            rhs[:, dd] -= math.perm(k, dd) * c[:, :, k].astype(ld)
+    rhs = rhs.astype(float)
+    c[:, :, 4:8] = np.einsum("jd,ndc->ncj", _hermite_matrix(), rhs)
+    c[:, :, 8] = low[:-1, :3]
     return c
 
 
@@ -117,15 +132,15 @@ def table_from_nodes(nodes: np.ndarray, dt: float, mu: float, j2: float, re: flo
 def _table(key: tuple, n_intervals: int) -> tuple[np.ndarray, np.ndarray]:
     r0, v0, mu, j2, re = key
     y0 = np.concatenate([np.array(r0), np.array(v0)])
-    nodes = integrate_nodes(y0, n_intervals + 1, NODE_DT / SUBSTEPS, SUBSTEPS, mu, j2, re, _A, _B, _C)
-    coef = table_from_nodes(nodes, NODE_DT, mu, j2, re)
+    nodes, lo = integrate_nodes(y0, n_intervals + 1, NODE_DT / SUBSTEPS, SUBSTEPS, mu, j2, re, _A, _B, _C)
+    coef = table_from_nodes(nodes, lo, NODE_DT, mu, j2, re)
     coef.setflags(write=False)
     nodes.setflags(write=False)
     return coef, nodes
 
 
 def reference_table(params: TetherParams, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-    """The table (K, 3, 8) covering [0, t_end] (s) with one interval to spare, and the
+    """The table (K, 3, 9) covering [0, t_end] (s) with one interval to spare, and the
     ``System.j2_par`` of ``params`` (``tetherlib.core.j2``)."""
     r0, v0 = initial_state(params)
     key = (tuple(r0), tuple(v0), float(params.mu), J2_EARTH, float(params.r_earth))
@@ -144,3 +159,32 @@ def reference_nodes(params: TetherParams, t_end: float) -> tuple[np.ndarray, np.
     K = max(int(math.ceil(float(t_end) / NODE_DT)), 1)
     _, nodes = _table(key, K)
     return NODE_DT * np.arange(K + 1), np.array(nodes)
+
+
+def origin_invariants(coef: np.ndarray, par: np.ndarray, ts: np.ndarray, mu: float) -> tuple[np.ndarray, np.ndarray]:
+    """The origin's specific energy (J/kg, central + J2 potential) and polar angular momentum
+    (m^2/s) at the times ``ts`` (s) minus their values at t = 0, from the table's polynomial.
+
+    Evaluated in extended precision: in doubles R is rounded to ~5e-10 m, which is ~4e-9 J/kg of
+    potential energy, above what the tether's energy balance resolves (``invariants.energy_j2``)."""
+    ld = np.longdouble
+    t = np.concatenate([[0.0], np.asarray(ts, dtype=float)]).astype(ld)
+    dt = ld(par[cj2.J2_DT])
+    K = int(par[cj2.J2_K])
+    i = np.clip(np.floor(t / dt).astype(np.int64), 0, K - 1)
+    s = (t - i.astype(ld) * dt) / dt
+    q = coef[i].astype(ld)  # (n, 3, 9)
+    lowpart = np.zeros(q.shape[:2], dtype=ld)
+    vel = np.zeros(q.shape[:2], dtype=ld)
+    sc = s[:, None]
+    for j in range(7, 0, -1):  # Horner: the terms j >= 1, then the low part, then the high part
+        lowpart = lowpart * sc + q[:, :, j]
+        vel = vel * sc + j * q[:, :, j] if j > 1 else vel * sc + q[:, :, 1]
+    R = q[:, :, 0] + (lowpart * sc + q[:, :, 8])
+    V = vel / dt
+    r2 = np.sum(R * R, axis=1)
+    r = np.sqrt(r2)
+    j2, re = ld(par[cj2.J2_J2]), ld(par[cj2.J2_RE])
+    E = 0.5 * np.sum(V * V, axis=1) - ld(mu) / r + 0.5 * ld(mu) * j2 * re * re * (3.0 * R[:, 2] ** 2 / r2 - 1.0) / (r2 * r)
+    H = R[:, 0] * V[:, 1] - R[:, 1] * V[:, 0]
+    return (E[1:] - E[0]).astype(float), (H[1:] - H[0]).astype(float)

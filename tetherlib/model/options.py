@@ -120,7 +120,8 @@ def check_method(params, method: str | None) -> str:
     """The integrator for ``params`` (None: its default); ValueError for one that does not apply."""
     drive = getattr(params, "drive", "none")
     # the Verlet step is written in the non-rotating frame of a circular orbit, without air
-    plain = getattr(params, "eccentricity", 0.0) == 0.0 and getattr(params, "atmosphere", "none") == "none"
+    plain = (getattr(params, "eccentricity", 0.0) == 0.0 and getattr(params, "atmosphere", "none") == "none"
+             and not getattr(params, "j2", False))
     if method is None:
         return default_method(params.tether, drive) if plain else "dop853"
     if method not in METHODS:
@@ -132,8 +133,9 @@ def check_method(params, method: str | None) -> str:
         raise ValueError(f"method='verlet' integrates the free crawler only (drive={drive!r}): the "
                          "drive's rows are integrated with method='dop853'")
     if method == "verlet" and not plain:
-        raise ValueError(f"method='verlet' integrates a circular orbit without air (eccentricity="
-                         f"{params.eccentricity!r}, atmosphere={params.atmosphere!r}): use method='dop853'")
+        raise ValueError(f"method='verlet' integrates a circular orbit without air or J2 (eccentricity="
+                         f"{params.eccentricity!r}, atmosphere={params.atmosphere!r}, j2={params.j2!r}): "
+                         "use method='dop853'")
     return method
 
 

@@ -22,6 +22,7 @@ from ..core.crossing import STUCK, cross_joint
 from ..core.dynamics import crawler_sigma, diagnose, drive_forces
 from ..core.geometry import bend_angle, joint_geometry
 from ..core import j2 as cj2
+from .j2_orbit import origin_invariants
 from ..core.environment import reference_states
 from ..core.system import (ACC_AIR, ACC_DISSIPATED, ACC_DRIVE_WORK, ACC_FRAME, ACC_FRICTION, ENV_J2, ENV_ORBIT, DRIVE_NONE, DRIVE_SPEED, GRAV_LINEAR,
                            TETHER_SLACK, System)
@@ -331,9 +332,19 @@ class _DriveStop:
         s_stop = float(par[cd.PAR_S_STOP])
         self.end = "mother" if s_stop == 0.0 else ("subsatellite" if s_stop == L else "stop")
         self.tol = 1e-9 * L  # m: a joint event this close to the stop is the stop
+        # with J2 the nodes of the reference orbit's table: the frame is one polynomial between two,
+        # and a step across one (where the polynomial's fourth derivative jumps) would defeat the
+        # error estimate; ending every integration at a node keeps each step on one polynomial
+        self.node_dt = float(sys.j2_par[cj2.J2_DT]) if sys.env & ENV_J2 else 0.0
 
     def next_break(self, t: float, t_end: float) -> float:
-        return next((b for b in self.breaks if t < b < t_end), t_end)
+        b = next((b for b in self.breaks if t < b < t_end), t_end)
+        if self.node_dt:
+            node = (math.floor(t / self.node_dt) + 1.0) * self.node_dt
+            if node - t < 1e-9 * self.node_dt:
+                node += self.node_dt
+            b = min(b, node)
+        return b
 
     def reached(self, t: float) -> bool:
         if not math.isfinite(self.t_stop):
@@ -400,8 +411,9 @@ def collect_result(params: TetherParams, S0, sys: System, samples, log: RunLog, 
         fr = np.zeros((ts.size, cj2.WS_ROWS, 3))
         cj2.frames(np.ascontiguousarray(ts), sys.j2_tab, sys.j2_par, sys.mu, fr)
         j2, re = sys.j2_par[cj2.J2_J2], sys.j2_par[cj2.J2_RE]
-        energy = inv.energy_j2(Ys, m, mu, j2, re, fr)
-        angular_momentum = inv.angular_momentum_j2(Ys, m, fr)
+        e_o, h_o = origin_invariants(sys.j2_tab, sys.j2_par, ts, mu)
+        energy = inv.energy_j2(Ys, m, mu, j2, re, fr, e_o)
+        angular_momentum = inv.angular_momentum_j2(Ys, m, fr, h_o)
         jacobi = energy.copy()  # no rotating-frame integral: gravity is exact
     elif sys.env & ENV_ORBIT:  # the frame's radius and rate at every sample
         ref = np.zeros((ts.size, 5))

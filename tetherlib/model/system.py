@@ -150,7 +150,7 @@ def environment(params: TetherParams, t_end: float | None = None) -> dict:
     ``tetherlib.core.j2``); ``t_end`` (s, None: ``options.T_END``) the J2 table's reach."""
     orbit = orbit_elements(params)
     bits = cs.ENV_ORBIT if params.eccentricity > 0.0 else 0
-    j2_tab, j2_par = np.zeros((1, 3, 8)), np.zeros(j2_core.J2_SLOTS)
+    j2_tab, j2_par = np.zeros((1, 3, 9)), np.zeros(j2_core.J2_SLOTS)
     if params.j2:
         # the J2 frame replaces the Keplerian one (ENV_ORBIT's reference_state is not used)
         bits = cs.ENV_J2
