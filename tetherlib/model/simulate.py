@@ -240,12 +240,12 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
     else:
         drive.check_run(params, S0)
         Y = straight_state(params, S0)
+        if params.j2:  # J2 on an inclined orbit pushes out of the plane: the straight start in 3D
+            Y = np.column_stack([Y, np.zeros(Y.shape[0])])
         k, joined = 0, None
         if S0 is not None:
             k, joined = starting_string(params, S0, Y)  # from positions only: before the slip
             Y = drive.start_moving(params, Y, drive.initial_slip(params, S0, Y, k))
-        if params.j2:  # J2 on an inclined orbit pushes out of the plane: the straight start in 3D
-            Y = np.column_stack([Y, np.zeros(Y.shape[0])])
     return {"S0": S0, "t_end": t_end, "rtol": rtol, "atol": atol, "proj_tol": proj_tol,
             "max_step": max_step, "max_steps": int(max_steps), "grid": output_grid(t_end, dt_out),
             "Y": Y, "k": int(k), "joined": joined, "taut": taut}
