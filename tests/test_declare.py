@@ -34,9 +34,11 @@ def test_declarations_are_complete():
     for p in PARAMS:
         assert p.help and p.group in declare.GROUPS and p.flag.startswith("--"), p.name
         assert not p.help.endswith(")") and "%" not in p.help, p.name  # "help, unit (range; default)" reads
-        assert p.kind in ("real", "int", "choice"), p.name
+        assert p.kind in ("real", "int", "choice", "bool"), p.name
         if p.kind == "choice":
             assert p.choices and (p.default is None or p.default in p.choices), p.name
+        elif p.kind == "bool":
+            assert p.default is False and p.when is None and p.low is None and p.high is None, p.name
         else:
             assert p.low is not None and p.high is not None, p.name
             if p.default is not None:
@@ -52,6 +54,8 @@ def _inside(p):
     """A value of ``p`` that is allowed and differs from its default and its unset value."""
     if p.kind == "choice":
         return p.choices[-1]
+    if p.kind == "bool":
+        return True
     lo, hi = p.low, (MAST.length if isinstance(p.high, str) else p.high)
     if p.kind == "int":
         return lo + 1
@@ -118,6 +122,10 @@ def test_a_needed_field_is_asked_for(p):
 def test_out_of_range_values_name_the_field_value_and_range(p):
     if isinstance(p.high, str):
         pytest.skip("bounded by another field: a rule of TetherParams")
+    if p.kind == "bool":  # no range: anything but True and False (and 0, 1) is refused
+        with pytest.raises(ValueError, match=f"{p.name}=2 must be True or False"):
+            TetherParams(**{p.name: 2})
+        return
     kw = _making_it_apply(p.when)
     beyond = p.high * 2 + 1 if p.high > 0 else p.high + 1
     with pytest.raises(ValueError) as err:
@@ -163,7 +171,7 @@ def test_a_flag_of_another_model_is_refused_in_one_line():
 def test_the_sweep_axes_and_columns_are_the_declared_fields():
     assert sweeps.PARAM_FIELDS == declare.NAMES
     cols = dict(sweeps.table_columns())
-    assert all(cols[p.name] == {"choice": "U12", "int": "i8", "real": "f8"}[p.kind] for p in PARAMS)
+    assert all(cols[p.name] == {"choice": "U12", "int": "i8", "real": "f8", "bool": "?"}[p.kind] for p in PARAMS)
 
 
 def test_the_docs_table_is_up_to_date():

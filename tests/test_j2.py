@@ -54,16 +54,24 @@ def test_reference_table_matches_the_ode_and_the_node_regresses_at_the_secular_r
     assert np.max(np.abs(fr[:, cj2.WS_V] - ref[:, 3:])) < 2e-8  # m/s
     # the polynomial as a free orbit: its residual g(R) - R'' is what every body also feels
     assert np.max(np.abs(fr[:, cj2.WS_RES])) < 1e-10
-    # the ascending node's longitude from H = R x V: Omega = atan2(H_x, -H_y)
-    H = np.cross(fr[:, cj2.WS_R], fr[:, cj2.WS_V])
+    # the ascending node's longitude from H = R x V: Omega = atan2(H_x, -H_y), a line fit over the
+    # day (16 orbits) averages the short-period terms (~0.03 deg) out
+    R, V = fr[:, cj2.WS_R], fr[:, cj2.WS_V]
+    H = np.cross(R, V)
     node = np.unwrap(np.arctan2(H[:, 0], -H[:, 1]))
     rate = np.polyfit(ts, node, 1)[0]
-    a = p.perigee_radius
+    # the secular rate is the mean elements': the osculating a, e, i averaged over the day (the
+    # start's osculating a is 5.9 km above the mean, 0.46 % in the rate); what is left is O(J2^2, e J2)
+    r = np.linalg.norm(R, axis=1)
+    a_osc = 1.0 / (2.0 / r - np.sum(V * V, axis=1) / p.mu)
+    h = np.linalg.norm(H, axis=1)
+    a = a_osc.mean()
+    e = np.sqrt(np.maximum(1.0 - h**2 / (p.mu * a_osc), 0.0)).mean()
+    inc = np.arccos(H[:, 2] / h).mean()
     n = math.sqrt(p.mu / a**3)
-    want = -1.5 * n * jo.J2_EARTH * (p.r_earth / a) ** 2 * math.cos(math.radians(p.inclination))
-    # osculating elements at the start, not mean ones: the secular rate differs at O(J2) (~1e-3)
-    assert rate == pytest.approx(want, rel=5e-3), (rate, want)
-    assert math.degrees(rate) * DAY == pytest.approx(-4.99, abs=0.05)
+    want = -1.5 * n * jo.J2_EARTH * (p.r_earth / (a * (1.0 - e * e))) ** 2 * math.cos(inc)
+    assert rate == pytest.approx(want, rel=3e-3), (rate, want)  # measured 1.0e-3
+    assert math.degrees(rate) * DAY == pytest.approx(-5.0, abs=0.05)  # the ISS's ~5 deg/day
 
 
 def _dumbbell():

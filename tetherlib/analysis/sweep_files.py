@@ -42,6 +42,8 @@ def _type_ok(value, dtype: str) -> bool:
         return True
     if dtype.startswith("U"):
         return isinstance(value, str)
+    if dtype == "?":
+        return isinstance(value, bool)
     if isinstance(value, bool):
         return False
     return isinstance(value, int) if dtype == "i8" else isinstance(value, (int, float))
@@ -60,7 +62,8 @@ def check_record(rec, columns=()) -> str | None:
             return f"{key}={rec.get(key)!r}: a record needs a string {key}"
     for name, dtype in columns:
         if name in rec and not _type_ok(rec[name], dtype):
-            want = "a string" if dtype.startswith("U") else "an integer" if dtype == "i8" else "a number"
+            want = ("a string" if dtype.startswith("U") else "an integer" if dtype == "i8"
+                    else "true or false" if dtype == "?" else "a number")
             return f"{name}={rec[name]!r} is not {want} or null"
     return None
 

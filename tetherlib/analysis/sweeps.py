@@ -203,7 +203,7 @@ def table_columns() -> list[tuple[str, str]]:
     """(name, numpy dtype) of every column of the result table, case fields first."""
     cols = [("case_id", "U16")]
     for k in PARAM_FIELDS:
-        cols.append((k, {"choice": "U12", "int": "i8", "real": "f8"}[PARAM[k].kind]))
+        cols.append((k, {"choice": "U12", "int": "i8", "real": "f8", "bool": "?"}[PARAM[k].kind]))
     return cols + [(k, "f8") for k in RUN_FIELDS] + OUTPUT_COLUMNS
 
 

@@ -213,10 +213,10 @@ PARAMS: tuple[Param, ...] = (
        "else altitude is the perigee's", "", 0.0, 0.0, 1.0, high_open=True),
     _p("true_anomaly", "orbit", "true anomaly of the reference orbit at t = 0; 0: the run starts at perigee",
        "rad", 0.0, -2 * math.pi, 2 * math.pi, when=ECCENTRIC),
-    _p("inclination", "orbit", "inclination of the reference orbit to the equator; it matters with j2 only (a "
-       "Kepler orbit's dynamics do not depend on it)", "deg", 0.0, 0.0, 180.0),
+    _p("inclination", "orbit", "inclination of the reference orbit to the equator: it matters with j2 only, a "
+       "Kepler orbit's dynamics not depending on it", "deg", 0.0, 0.0, 180.0),
     _p("j2", "orbit", "the Earth's oblateness J2 on every body, in the frame of a J2 reference orbit that starts "
-       "at its ascending node (a 3D run; gravity='exact', no atmosphere, no drive)", "", False, kind="bool"),
+       "at its ascending node: a 3D run, with gravity='exact', no atmosphere and no drive", "", False, kind="bool"),
     _p("atmosphere", "atmosphere", "air drag model, the air at rest in the inertial frame", "",
        opt.default("atmosphere"), **_CHOICE),
     _p("air_density", "atmosphere", "the air density everywhere", "kg/m^3", None, 0.0, 10.0, when=CONSTANT,
