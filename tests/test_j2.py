@@ -153,3 +153,16 @@ def test_j2_refuses_a_planar_initial_state_and_verlet():
         tl.simulate(p, None, t_end=10.0, initial=(Y0, 0))
     with pytest.raises(ValueError, match="j2=True"):
         tl.simulate(p, None, t_end=10.0, method="verlet")
+
+
+def test_the_j2_study_table():
+    from tetherlib.analysis.j2_study import j2_libration
+    df = j2_libration(t_end=6000.0)
+    kepler, j2 = df.iloc[0], df.iloc[1]
+    assert (kepler["case"], j2["case"]) == ("Kepler", "J2") and bool(j2["j2"]) and not bool(kepler["j2"])
+    # without J2 the straight start stays straight and in the plane; J2 moves it out
+    assert kepler["roll_amplitude_deg"] == 0.0 and kepler["max_abs_Z_m"] == 0.0
+    assert kepler["pitch_amplitude_deg"] < 1e-3 and kepler["nodal_regression_deg_per_day"] == 0.0
+    assert j2["roll_amplitude_deg"] > 0.01 and j2["max_abs_Z_m"] > 0.1 and j2["pitch_amplitude_deg"] > 0.01
+    assert -6.0 < j2["nodal_regression_deg_per_day"] < -4.0  # one orbit: short-period terms left in
+    assert j2["energy_drift"] < 5e-8 and j2["angular_momentum_drift"] < 5e-8

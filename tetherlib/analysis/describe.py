@@ -78,6 +78,8 @@ def orbit_text(params: TetherParams) -> str:
     out = ""
     if params.eccentricity > 0.0:
         out += f", orbit e = {params.eccentricity:g} (perigee {params.altitude / 1e3:g} km)"
+    if params.j2:
+        out += f", J2 (inclination {params.inclination:g} deg)"
     if params.atmosphere != "none":
         d = params.drag
         if params.atmosphere == "constant":
