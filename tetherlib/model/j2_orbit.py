@@ -4,7 +4,8 @@ The reference point starts at the ascending node on the inertial x axis (the Ear
 inertial z axis), at the true anomaly ``true_anomaly`` of the osculating Keplerian orbit of
 perigee radius r_earth + altitude, eccentricity e and inclination i (its perigee at the node
 for true_anomaly = 0): R0 = (r, 0, 0), V0 = (v_r, v_t cos i, v_t sin i). It is integrated under
-central gravity + J2 by a fixed-step DOP853 (8th order, ``STEP`` s): node i's state depends on i
+central gravity + J2 by a fixed-step DOP853 (8th order, steps of NODE_DT / SUBSTEPS = 10 s, the
+state carried in compensated sums): node i's state depends on i
 only, not on how far the table reaches, so that every table of a run (the kernel's, the result's
 invariants) agrees where they overlap. ``tests/test_j2.py`` measures it against scipy's adaptive
 DOP853 at rtol 1e-13.
@@ -26,7 +27,7 @@ from ..core import j2 as cj2
 from .params import TetherParams
 
 J2_EARTH = 1.08262668e-3  #: the Earth's J2 (EGM2008's C20 = -4.84165e-4 times -sqrt 5)
-NODE_DT = 20.0  #: s, spacing of the table's nodes 
+NODE_DT = 20.0  #: s, spacing of the table's nodes (every integration ends at one: ``segments``)
 SUBSTEPS = 2  #: integration steps per node interval (STEP = NODE_DT / SUBSTEPS = 10 s)
 
 _A = np.ascontiguousarray(tab.A[:tab.N_STAGES, :tab.N_STAGES])
@@ -140,25 +141,17 @@ def _table(key: tuple, n_intervals: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def reference_table(params: TetherParams, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-    """The table (K, 3, 9) covering [0, t_end] (s) with one interval to spare, and the
-    ``System.j2_par`` of ``params`` (``tetherlib.core.j2``)."""
+    """The table (K, 3, 9) covering at least [0, t_end] (s; K a power of two, so that runs of
+    similar length share one), and the ``System.j2_par`` of ``params`` (``tetherlib.core.j2``;
+    beyond the table the kernel extrapolates its last polynomial)."""
     r0, v0 = initial_state(params)
     key = (tuple(r0), tuple(v0), float(params.mu), J2_EARTH, float(params.r_earth))
     K = max(int(math.ceil(float(t_end) / NODE_DT)) + 1, 1)
-    K = 1 << max(K - 1, 1).bit_length()  # powers of two: runs of similar length share one table
+    K = 1 << max(K - 1, 1).bit_length()
     coef, _ = _table(key, K)
     par = np.zeros(cj2.J2_SLOTS)
     par[cj2.J2_DT], par[cj2.J2_J2], par[cj2.J2_RE], par[cj2.J2_K] = NODE_DT, J2_EARTH, params.r_earth, K
     return np.array(coef), par
-
-
-def reference_nodes(params: TetherParams, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-    """Node times (s) and ECI states (n, 6) of the reference orbit over [0, t_end] (for checks)."""
-    r0, v0 = initial_state(params)
-    key = (tuple(r0), tuple(v0), float(params.mu), J2_EARTH, float(params.r_earth))
-    K = max(int(math.ceil(float(t_end) / NODE_DT)), 1)
-    _, nodes = _table(key, K)
-    return NODE_DT * np.arange(K + 1), np.array(nodes)
 
 
 def origin_invariants(coef: np.ndarray, par: np.ndarray, ts: np.ndarray, mu: float) -> tuple[np.ndarray, np.ndarray]:
