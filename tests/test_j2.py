@@ -100,6 +100,16 @@ def test_tether_with_crawler_conserves_the_inertial_energy_and_polar_angular_mom
     assert r.max_residual < 1e-6
 
 
+@pytest.mark.parametrize("tether", ["elastic", "slack"])
+def test_the_other_tether_models_close_their_balance_with_j2(tether):
+    # the elastic tether's strain energy and damping, the slack tether's impacts, booked as without J2
+    p = tl.MAST.with_(n_particles=21, tether=tether, j2=True, **ISS)
+    r = tl.simulate(p, 650.0, t_end=3000.0, dt_out=20.0)
+    assert r.dims == 3 and r.n_crossings >= 1
+    assert r.energy_drift < 5e-8, r.energy_drift  # measured 2.2e-8 (elastic), 6.1e-9 (slack)
+    assert r.angular_momentum_drift < 5e-8, r.angular_momentum_drift
+
+
 def test_dumbbell_against_an_inertial_frame_oracle():
     """The dumbbell integrated directly in the Earth-centred inertial frame under central + J2
     gravity (one rod, its multiplier in closed form), by scipy, against tetherlib's run in the

@@ -121,9 +121,10 @@ def stretched_state(params: TetherParams, S0: float | None) -> np.ndarray:
     is at the origin, at rest.
     """
     # the strings' tensions at rest: those of the undriven rigid tether (a drive sets the crawler
-    # sliding afterwards, ``model.drive.start_moving``)
+    # sliding afterwards, ``model.drive.start_moving``); with J2 those of the Kepler frame (planar:
+    # the start is straight along the local vertical either way)
     rigid = rigid_counterpart(params).with_(drive=None, drive_speed=None, drive_ramp=0.0, stop_at=None,
-                                            drive_force=None, friction=0.0, friction_viscous=0.0)
+                                            drive_force=None, friction=0.0, friction_viscous=0.0, j2=False)
     Y = straight_state(rigid, S0)
     N, Lc = params.n_particles, params.string_length
     k = 0 if S0 is None else starting_string(rigid, S0, Y)[0]
