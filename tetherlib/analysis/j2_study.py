@@ -44,8 +44,10 @@ def libration_row(result, label: str) -> dict:
             "roll_amplitude_deg": float(np.degrees(np.max(np.abs(roll)))),
             "max_abs_Z_m": float(np.max(np.abs(result.cross_track))),
             "nodal_regression_deg_per_day": nodal_regression(result),
-            "energy_drift": float(result.energy_drift), "angular_momentum_drift": float(result.angular_momentum_drift),
-            "crossings": int(result.n_crossings), "end": result.end, "wall_s": float(result.stats.get("wall_time", np.nan))}
+            "energy_drift": float(result.energy_drift),
+            "angular_momentum_drift": float(result.angular_momentum_drift),
+            "crossings": int(result.n_crossings), "end": result.end,
+            "wall_s": float(result.stats.get("wall_time", np.nan))}
 
 
 def j2_libration(params: TetherParams | None = None, S0: float | None = None, t_end: float = DAY,

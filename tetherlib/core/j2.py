@@ -19,7 +19,8 @@ then holds for whatever smooth curve the polynomial is: the table's error (again
 orbit) moves the frame, it does not enter the tether's physics. g(R + rho) - R'' is evaluated as
 [g_c(R + rho) - g_c(R)] (``gravity.exact_difference3``, cancellation-free) + [g_J2(R + rho) -
 g_J2(R)] (direct: |g_J2| ~ 1.5e-2 m/s^2, so the difference of ~1e-5 m/s^2 across a kilometre
-keeps ~13 digits) + [g(R) - R''] (the polynomial's residual, ~1e-12 m/s^2, the same for every body).
+keeps ~13 digits) + [g(R) - R''] (the polynomial's residual, below 4e-12 m/s^2 measured, the same
+for every body).
 """
 from __future__ import annotations
 

@@ -178,6 +178,7 @@ def origin_invariants(coef: np.ndarray, par: np.ndarray, ts: np.ndarray, mu: flo
     r2 = np.sum(R * R, axis=1)
     r = np.sqrt(r2)
     j2, re = ld(par[cj2.J2_J2]), ld(par[cj2.J2_RE])
-    E = 0.5 * np.sum(V * V, axis=1) - ld(mu) / r + 0.5 * ld(mu) * j2 * re * re * (3.0 * R[:, 2] ** 2 / r2 - 1.0) / (r2 * r)
+    E = (0.5 * np.sum(V * V, axis=1) - ld(mu) / r
+         + 0.5 * ld(mu) * j2 * re * re * (3.0 * R[:, 2] ** 2 / r2 - 1.0) / (r2 * r))
     H = R[:, 0] * V[:, 1] - R[:, 1] * V[:, 0]
     return (E[1:] - E[0]).astype(float), (H[1:] - H[0]).astype(float)
