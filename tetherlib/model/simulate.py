@@ -105,7 +105,8 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
     run = _validate(params, S0, t_end, dt_out, rtol * (1.0 + eps), atol, max_step, proj_tol, max_steps,
                     max_output_bytes, initial)
     wall0 = time.perf_counter()
-    sys = build_system(params, with_crawler=run["k"] > 0, S0=run["S0"], dims=run["Y"].shape[1])
+    sys = build_system(params, with_crawler=run["k"] > 0, S0=run["S0"], dims=run["Y"].shape[1],
+                       t_end=run["t_end"])
     if run["taut"] is not None:
         sys.taut[:] = run["taut"]
     ctl = control(sys, params, run["rtol"], run["atol"], run["max_step"], run["proj_tol"])
@@ -239,6 +240,8 @@ def _validate(params, S0, t_end, dt_out, rtol, atol, max_step, proj_tol, max_ste
     else:
         drive.check_run(params, S0)
         Y = straight_state(params, S0)
+        if params.j2:  # J2 on an inclined orbit pushes out of the plane: the straight start in 3D
+            Y = np.column_stack([Y, np.zeros(Y.shape[0])])
         k, joined = 0, None
         if S0 is not None:
             k, joined = starting_string(params, S0, Y)  # from positions only: before the slip
