@@ -240,8 +240,8 @@ def cross_joint(t, Y, J, forward, sys):
     """The crawler at joint J (time t, s) moves onto the next string: apply ``sys.crossing``.
 
     Acts in place on the state ``Y`` (2M + n_acc, D); returns (new string, sdot after (m/s),
-    status). The paper's map is planar by construction (``docs/model.md`` 15.5) and the speed
-    drive's not yet converted: both take planar states only.
+    status). The paper's map is planar by construction (``docs/model.md`` 15.5): planar states
+    only; the others (the speed drive's included) take D = 2 or 3 columns.
     """
     M = sys.minv.shape[0]
     pos = Y[:M]
@@ -266,33 +266,45 @@ def speed_crossing(t, pos, vel, J, forward, sys):
     """
     N = pos.shape[0] - 1
     minv = sys.minv
-    old, new, ex, ey, _ = joint_geometry(pos, J, forward)
+    D = pos.shape[1]
+    old, new, ex, ey, ez = joint_geometry(pos, J, forward)
     mci = minv[N]
-    K, _ = contact_matrix(pos, J, sys)
-    k00, k01, k10, k11 = K[0, 0], K[0, 1], K[1, 0], K[1, 1]
-    det = k00 * k11 - k01 * k10
+    K, Ki = contact_matrix(pos, J, sys)
     sdot = profile(t, sys.drive_par)[1]
     status = CROSSED if (sdot > 0.0 if forward else sdot < 0.0) else STUCK
     if sys.tether == TETHER_ELASTIC:
         # the profile prescribes the material coordinate: on a string of length l the crawler
         # slides past the joint at sdot_p l / Lc (the rate of chi = 0 at u = 0 or 1)
-        sdot *= math.hypot(pos[new, 0] - pos[new - 1, 0], pos[new, 1] - pos[new - 1, 1]) / sys.Lc
-    rx = sdot * ex - (vel[N, 0] - vel[J, 0])
-    ry = sdot * ey - (vel[N, 1] - vel[J, 1])
-    px = (k11 * rx - k01 * ry) / det
-    py = (-k10 * rx + k00 * ry) / det
-    vel[N, 0] += mci * px
-    vel[N, 1] += mci * py
-    vel[J, 0] -= minv[J] * px
-    vel[J, 1] -= minv[J] * py
+        ell = math.hypot(pos[new, 0] - pos[new - 1, 0], pos[new, 1] - pos[new - 1, 1])
+        if D == 3:  # hypot(h, 0) = h: a planar state in three columns crosses as the plane does
+            ell = math.hypot(ell, pos[new, 2] - pos[new - 1, 2])
+        sdot *= ell / sys.Lc
+    if D == 2:  # (the planar map as it was: the 2x2 inverse written out)
+        k00, k01, k10, k11 = K[0, 0], K[0, 1], K[1, 0], K[1, 1]
+        det = k00 * k11 - k01 * k10
+        rx = sdot * ex - (vel[N, 0] - vel[J, 0])
+        ry = sdot * ey - (vel[N, 1] - vel[J, 1])
+        px = (k11 * rx - k01 * ry) / det
+        py = (-k10 * rx + k00 * ry) / det
+        vel[N, 0] += mci * px
+        vel[N, 1] += mci * py
+        vel[J, 0] -= minv[J] * px
+        vel[J, 1] -= minv[J] * py
+    else:  # P = K^-1 (sdot e_new - u), K^-1 by eliminating Z first (``contact_matrix``)
+        r = (sdot * ex - (vel[N, 0] - vel[J, 0]), sdot * ey - (vel[N, 1] - vel[J, 1]),
+             sdot * ez - (vel[N, 2] - vel[J, 2]))
+        for a in range(3):
+            p = Ki[a, 0] * r[0] + Ki[a, 1] * r[1] + Ki[a, 2] * r[2]
+            vel[N, a] += mci * p
+            vel[J, a] -= minv[J] * p
     # on the elastic tether the impulse stays on particle J (W = I / m_J), and at c = p_J the
     # crawler's relative velocity sdot_p e_new meets both its rows by construction; the rigid
     # tether passes -P on through its strings
     elastic = sys.tether == TETHER_ELASTIC
     if not elastic:
         project_velocities(pos, vel, 0, sys)
-    pos[N, 0] = pos[J, 0]
-    pos[N, 1] = pos[J, 1]
+    for a in range(D):
+        pos[N, a] = pos[J, a]
     if not elastic:
         rigid_drive.project_velocities(pos, vel, new, sys, t)
     return new, sdot, status

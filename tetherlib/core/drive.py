@@ -20,8 +20,9 @@ the tether's material point under the crawler, v_u = (1 - u) v_{k-1} + u v_k.
 
 The drive's numbers are in ``System.drive_par`` (slots ``PAR_*``); the time the constraint
 needs between right-hand sides (residual, projection) is the state's clock (``ACC_CLOCK``),
-integrated with the motion. ``System.lam[N]`` receives the drive force and ``lam[N + 1]`` the
-friction force on the crawler along e (N), from which ``accumulate`` writes the powers.
+integrated with the motion. The last two slots of ``System.lam`` (``force_slot``) receive the
+drive force and the friction force on the crawler along e (N), from which ``accumulate`` writes
+the powers. Positions have D = 2 or 3 columns (a planar array reads Z = 0, ``geometry.diff3``).
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ import math
 
 from numba import njit
 
+from .geometry import diff3
 from .system import ACC_CLOCK, ACC_DRIVE_WORK, ACC_FRICTION
 
 # slots of System.drive_par
@@ -79,68 +81,63 @@ def string_target(t, k, sys):
 
 @njit(cache=True)
 def chord(pos, k, N):
-    """The crawler's fraction u of string k, the string's unit vector (ex, ey) and length l (m)."""
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    wx = pos[N, 0] - pos[k - 1, 0]
-    wy = pos[N, 1] - pos[k - 1, 1]
-    l2 = dx * dx + dy * dy
+    """The crawler's fraction u of string k, the string's unit vector (ex, ey, ez) (ez = 0 for a
+    planar array) and length l (m): (u, ex, ey, ez, l)."""
+    dx, dy, dz = diff3(pos, k, k - 1)
+    wx, wy, wz = diff3(pos, N, k - 1)
+    l2 = dx * dx + dy * dy + dz * dz
     ln = math.sqrt(l2)
-    return (wx * dx + wy * dy) / l2, dx / ln, dy / ln, ln
+    return (wx * dx + wy * dy + wz * dz) / l2, dx / ln, dy / ln, dz / ln, ln
 
 
 @njit(cache=True)
 def slip_speed(pos, vel, k, N):
     """Speed of the crawler along e relative to the tether's material point under it, m/s."""
-    u, ex, ey, _ = chord(pos, k, N)
+    u, ex, ey, ez, _ = chord(pos, k, N)
     vx = vel[N, 0] - (1.0 - u) * vel[k - 1, 0] - u * vel[k, 0]
     vy = vel[N, 1] - (1.0 - u) * vel[k - 1, 1] - u * vel[k, 1]
-    return vx * ex + vy * ey
+    s = vx * ex + vy * ey
+    if vel.shape[1] == 3:
+        s += (vel[N, 2] - (1.0 - u) * vel[k - 1, 2] - u * vel[k, 2]) * ez
+    return s
 
 
 @njit(cache=True)
 def speed_gradients(pos, k, N, u_p):
-    """Gradients of chi = w . d - u_p |d|^2 on the crawler, p_k and p_{k-1}:
-    (gcx, gcy, gkx, gky, gmx, gmy), m."""
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    wx = pos[N, 0] - pos[k - 1, 0]
-    wy = pos[N, 1] - pos[k - 1, 1]
-    return (dx, dy, wx - 2.0 * u_p * dx, wy - 2.0 * u_p * dy,
-            -(wx + dx) + 2.0 * u_p * dx, -(wy + dy) + 2.0 * u_p * dy)
+    """Gradients of chi = w . d - u_p |d|^2 on the crawler, p_k and p_{k-1} as 9 components
+    (gc, gk, gm), the layout of ``geometry.crawler_row`` (Z parts 0 for a planar array), m:
+    gc = d, gk = w - 2 u_p d, gm = -(w + d) + 2 u_p d."""
+    dx, dy, dz = diff3(pos, k, k - 1)
+    wx, wy, wz = diff3(pos, N, k - 1)
+    return (dx, dy, dz, wx - 2.0 * u_p * dx, wy - 2.0 * u_p * dy, wz - 2.0 * u_p * dz,
+            -(wx + dx) + 2.0 * u_p * dx, -(wy + dy) + 2.0 * u_p * dy, -(wz + dz) + 2.0 * u_p * dz)
 
 
 @njit(cache=True)
 def speed_value(pos, k, N, u_p):
     """chi = w . d - u_p |d|^2, m^2."""
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    wx = pos[N, 0] - pos[k - 1, 0]
-    wy = pos[N, 1] - pos[k - 1, 1]
-    return wx * dx + wy * dy - u_p * (dx * dx + dy * dy)
+    dx, dy, dz = diff3(pos, k, k - 1)
+    wx, wy, wz = diff3(pos, N, k - 1)
+    return wx * dx + wy * dy + wz * dz - u_p * (dx * dx + dy * dy + dz * dz)
 
 
 @njit(cache=True)
 def speed_velocity_target(pos, k, N, du):
     """What G qdot must equal (G the gradient of chi): du_p/dt |d|^2, m^2/s."""
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    return du * (dx * dx + dy * dy)
+    dx, dy, dz = diff3(pos, k, k - 1)
+    return du * (dx * dx + dy * dy + dz * dz)
 
 
 @njit(cache=True)
 def speed_gamma(pos, vel, k, N, u_p, du, ddu):
     """gamma of chi: G q'' = gamma, the velocity and explicit-time terms of chi'', m^2/s^2."""
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    ddx = vel[k, 0] - vel[k - 1, 0]
-    ddy = vel[k, 1] - vel[k - 1, 1]
-    dwx = vel[N, 0] - vel[k - 1, 0]
-    dwy = vel[N, 1] - vel[k - 1, 1]
-    dd = dx * dx + dy * dy
-    ddot = dx * ddx + dy * ddy
-    return -(2.0 * (dwx * ddx + dwy * ddy) - ddu * dd - 4.0 * du * ddot
-             - 2.0 * u_p * (ddx * ddx + ddy * ddy))
+    dx, dy, dz = diff3(pos, k, k - 1)
+    ddx, ddy, ddz = diff3(vel, k, k - 1)
+    dwx, dwy, dwz = diff3(vel, N, k - 1)
+    dd = dx * dx + dy * dy + dz * dz
+    ddot = dx * ddx + dy * ddy + dz * ddz
+    return -(2.0 * (dwx * ddx + dwy * ddy + dwz * ddz) - ddu * dd - 4.0 * du * ddot
+             - 2.0 * u_p * (ddx * ddx + ddy * ddy + ddz * ddz))
 
 
 @njit(cache=True)
@@ -148,9 +145,8 @@ def speed_residual(t, pos, k, sys):
     """Distance of the crawler from its prescribed place along string k, |chi| / |d|, m."""
     N = sys.minv.shape[0] - 1
     u_p, _, _ = string_target(t, k, sys)
-    dx = pos[k, 0] - pos[k - 1, 0]
-    dy = pos[k, 1] - pos[k - 1, 1]
-    return abs(speed_value(pos, k, N, u_p)) / math.sqrt(dx * dx + dy * dy)
+    dx, dy, dz = diff3(pos, k, k - 1)
+    return abs(speed_value(pos, k, N, u_p)) / math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
 @njit(cache=True)
@@ -159,13 +155,17 @@ def add_pair(pos, k, sys, f, acc):
     -u f e on p_k (f in N, > 0 pushes the crawler toward the subsatellite)."""
     N = sys.minv.shape[0] - 1
     minv = sys.minv
-    u, ex, ey, _ = chord(pos, k, N)
+    u, ex, ey, ez, _ = chord(pos, k, N)
     acc[N, 0] += minv[N] * f * ex
     acc[N, 1] += minv[N] * f * ey
     acc[k - 1, 0] -= minv[k - 1] * (1.0 - u) * f * ex
     acc[k - 1, 1] -= minv[k - 1] * (1.0 - u) * f * ey
     acc[k, 0] -= minv[k] * u * f * ex
     acc[k, 1] -= minv[k] * u * f * ey
+    if acc.shape[1] == 3:
+        acc[N, 2] += minv[N] * f * ez
+        acc[k - 1, 2] -= minv[k - 1] * (1.0 - u) * f * ez
+        acc[k, 2] -= minv[k] * u * f * ez
 
 
 @njit(cache=True)
@@ -199,6 +199,46 @@ def coulomb(lam0, beta, ell, sdot, par):
 
 
 @njit(cache=True)
+def coulomb2(l01, l02, b1, b2, ell, sdot, par):
+    """Coulomb friction f (N, along e) consistent with the 3D crawler's normal force.
+
+    The crawler's two multipliers are lam0 + beta f (two-vectors), its normal force
+    |lam0 + beta f| ell (``docs/model.md`` 15.4), and f = a |lam0 + beta f| with
+    a = -mu tanh(sdot / v_s) ell. With f = a g, g >= 0 solves
+    (1 - a^2 |beta|^2) g^2 - 2 a (lam0 . beta) g - |lam0|^2 = 0 (section 15.9): with A > 0 its
+    one non-negative root; with A <= 0 and a lam0 . beta < 0 the smaller of its two (the branch
+    continuous with A > 0, the one :func:`coulomb` takes in the plane); otherwise there is none
+    (Painleve's case): NaN, which stops the integration. At a planar state (the out-of-plane
+    components exactly 0) it is :func:`coulomb`, bit for bit.
+    """
+    mu = par[PAR_MU]
+    if mu == 0.0:
+        return 0.0
+    if l02 == 0.0 and b2 == 0.0:
+        return coulomb(l01, b1, ell, sdot, par)
+    a = -mu * math.tanh(sdot / par[PAR_CREEP]) * ell
+    return a * coulomb_root(a, l01, l02, b1, b2)
+
+
+@njit(cache=True)
+def coulomb_root(a, l01, l02, b1, b2):
+    """g >= 0 with g = |lam0 + a beta g| (the friction's |lam_c|, 1/m... per unit of the
+    multipliers), the smaller root of the quadratic of :func:`coulomb2`; NaN if none."""
+    ll = l01 * l01 + l02 * l02
+    ap = a * (l01 * b1 + l02 * b2)
+    A = 1.0 - a * a * (b1 * b1 + b2 * b2)
+    disc2 = ap * ap + A * ll
+    if disc2 < 0.0:
+        return math.nan
+    disc = math.sqrt(disc2)
+    if ap < 0.0:
+        return ll / (disc - ap)  # no cancellation; equals (ap + disc) / A
+    if A <= 0.0:
+        return math.nan
+    return (ap + disc) / A
+
+
+@njit(cache=True)
 def clock(Y, sys):
     """The drive's clock: the time integrated in the state's ``ACC_CLOCK`` slot, s."""
     M = sys.minv.shape[0]
@@ -214,7 +254,7 @@ def has_clock(Y, sys):
 @njit(cache=True)
 def accumulate(Y, F, k, sys):
     """Write the clock's rate (1) and the drive's and friction's powers (W) into F's accumulator
-    rows, from the forces of the last solve (``sys.lam[N]``, ``sys.lam[N + 1]``)."""
+    rows, from the forces of the last solve (the last two slots of ``sys.lam``)."""
     if not has_clock(F, sys):
         return
     M = sys.minv.shape[0]
@@ -223,5 +263,13 @@ def accumulate(Y, F, k, sys):
     if k == 0:
         return
     sd = slip_speed(Y[:M], Y[M:2 * M], k, N)
-    F[2 * M + ACC_DRIVE_WORK[0], ACC_DRIVE_WORK[1]] = sys.lam[N] * sd
-    F[2 * M + ACC_FRICTION[0], ACC_FRICTION[1]] = -sys.lam[N + 1] * sd
+    F[2 * M + ACC_DRIVE_WORK[0], ACC_DRIVE_WORK[1]] = sys.lam[force_slot(sys)] * sd
+    F[2 * M + ACC_FRICTION[0], ACC_FRICTION[1]] = -sys.lam[force_slot(sys) + 1] * sd
+
+
+@njit(cache=True)
+def force_slot(sys):
+    """Index in ``sys.lam`` of the drive force (N); the friction force is the next one: the last
+    two slots, after the strings' and the crawler's D - 1 multipliers (N, N + 1 planar; N + 1,
+    N + 2 in 3D)."""
+    return sys.lam.shape[0] - 2

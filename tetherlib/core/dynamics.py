@@ -232,5 +232,5 @@ def drive_forces(ts, Ys, ks, sys, force, friction, modes):
             elastic_drive.accel(ts[i], Ys[i, :M], Ys[i, M:2 * M], ks[i], sys, acc)
         else:
             rigid_drive.accel(ts[i], Ys[i, :M], Ys[i, M:2 * M], ks[i], sys, acc)
-        force[i] = sys.lam[M - 1]
-        friction[i] = sys.lam[M]
+        force[i] = sys.lam[drive.force_slot(sys)]
+        friction[i] = sys.lam[drive.force_slot(sys) + 1]

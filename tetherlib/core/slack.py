@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from . import drive, rigid, rigid_drive
-from .geometry import PLANAR_AXES, crawler_axes, crawler_gradients, diff3
+from .geometry import PLANAR_AXES, crawler_axes, crawler_row, diff3, row_times
 from .system import DRIVE_NONE, DRIVE_SPEED
 
 #: a snap slower than this (relative speed of the string's ends along it, m/s) is plastic (e = 0):
@@ -145,18 +145,14 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
         rhs[j] = target[j] - rhs[j]
     dv[:, :] = 0.0
     if sys.drive == DRIVE_SPEED and k > 0:
-        col, x3 = ws[5], ws[6]
         u_p, du, _ = drive.string_target(t, k, sys)
         g = drive.speed_gradients(pos, k, N, u_p)
-        gp = crawler_gradients(pos, k, N)
-        rigid_drive.border_column(pos, minv, k, g, col)
-        r2 = drive.speed_velocity_target(pos, k, N, du) - rigid_drive.row_times(k, N, g, vel)
-        rigid_drive.mask(sys, diag, off, bvec, col, rhs)
-        lam_c, lam_d = rigid_drive.solve_bordered2(
-            diag, off, bvec, col, corner, rigid_drive.corner(minv, k, N, gp, g),
-            rigid_drive.corner(minv, k, N, g, g), k, rhs, rc, r2, cp, x2, x3)
-        rigid.apply_constraint_forces(pos, minv, k, rhs, lam_c, dv)
-        rigid_drive.apply_row(minv, k, N, g, lam_d, dv)
+        g1 = crawler_row(pos, k, N, 0.0, 0.0, 1.0)
+        _, _, _, c1d, _, cdd = rigid_drive.driven_block(pos, minv, k, g1, g1, g, ws, False)
+        r2 = drive.speed_velocity_target(pos, k, N, du) - row_times(k, N, g, vel)
+        rigid_drive.mask_driven(sys, ws, False, rhs)
+        lam_c, _, lam_d = rigid_drive.solve_driven(ws, False, k, corner, 0.0, 1.0, c1d, 0.0, cdd, rhs, rc, 0.0, r2)
+        rigid_drive.apply_driven(pos, minv, k, g1, g1, g, rhs, lam_c, 0.0, lam_d, dv)
         return
     rigid.mask_rows(sys.taut, diag, off, bvec, rhs)
     lam_c = rigid.solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2)

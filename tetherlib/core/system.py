@@ -79,15 +79,18 @@ class System(NamedTuple):
         Damping coefficient of each string, N s/m (elastic tether; zeros for the rigid one).
     n_acc : int
         Accumulator rows appended to the state (0, or ``ACC_ROWS``).
-    ws : ndarray (5, N-1), or (7, N-1) for 3D states or with a drive
+    ws : ndarray (5, N-1), or (7, N-1) for 3D states or with a drive (planar), (9, N-1) with a
+        drive in 3D
         Work arrays of the multiplier solve (tridiagonal, border columns, Thomas sweep).
-    lam : ndarray (N,) planar, (N + 1,) for 3D states, or (N + 2,) with a drive (planar)
+    lam : ndarray (N,) planar, (N + 1,) for 3D states; (N + 2,) with a drive planar, (N + 3,)
+        in 3D
         Multipliers of the last solve: strings 1..N-1, then the crawler's rows (one planar, at
-        N - 1; two in 3D, at N - 1 and N); with a drive (planar) the crawler, then the drive
-        force and the friction force on the crawler along its string, N.
+        N - 1; two in 3D, at N - 1 and N); with a drive the last two slots
+        (``tetherlib.core.drive.force_slot``) are the drive force and the friction force on the
+        crawler along its string, N.
     drive : int
-        Code of the crawler's drive (``DRIVE_*``); with one, ``ws`` has 7 rows and the state
-        carries the accumulator rows.
+        Code of the crawler's drive (``DRIVE_*``); with one, ``ws`` has 7 (planar) or 9 (3D)
+        rows and the state carries the accumulator rows.
     drive_par : ndarray (``tetherlib.core.drive.N_PAR``,)
         The drive's profile, thrust and friction (slots ``tetherlib.core.drive.PAR_*``).
     taut : ndarray (N-1,)

@@ -146,7 +146,10 @@ def initial_slip(params, S0: float, Y: np.ndarray, k: int) -> float:
     v0 = initial_speed(params, parameters(params, S0))
     if v0 != 0.0 and params.tether == "elastic" and k > 0:
         d = Y[k] - Y[k - 1]
-        v0 *= math.hypot(float(d[0]), float(d[1])) / params.string_length
+        ell = math.hypot(float(d[0]), float(d[1]))
+        if d.size == 3:  # hypot(h, 0) = h: a planar state in three columns starts as the plane does
+            ell = math.hypot(ell, float(d[2]))
+        v0 *= ell / params.string_length
     return v0
 
 

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..core.dynamics import rhs, tensions
 from ..core.system import System
+from . import drive
 from .params import TetherParams
 from .system import build_system
 
@@ -64,7 +65,9 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     Parameters
     ----------
     params : TetherParams
-        A rigid or slack tether without drive (every string at its length: taut).
+        A rigid tether (with or without a drive) or a slack one without drive (every string at
+        its length: taut). With a speed drive that has no ramp the crawler starts sliding at
+        the drive's speed relative to the tether, the centre of mass at rest.
     S0 : float or None
         The crawler's arc length from the mother, m; None: no crawler. On a joint it starts on the
         string its acceleration points into (``starting_string``, as the planar start); at an end
@@ -81,9 +84,12 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     k0 : int
         The crawler's string (0 without a crawler).
     """
-    if params.tether not in ("rigid", "slack") or params.drive != "none":
-        raise ValueError(f"turned_state builds a tether of strings at their length (rigid or slack) with a free "
-                         f"crawler (docs/model.md 15.9), not tether={params.tether!r}, drive={params.drive!r}")
+    if params.tether not in ("rigid", "slack"):
+        raise ValueError(f"turned_state builds a tether of strings at their length (rigid or slack), "
+                         f"not tether={params.tether!r} (docs/model.md 15.9)")
+    if params.tether == "slack" and params.drive != "none":
+        raise ValueError(f"drive={params.drive!r} with tether='slack': the slack tether's drive is planar "
+                         "(docs/model.md 15.9)")
     N, Lc = params.n_particles, params.string_length
     s = np.append(np.arange(N) * Lc, 0.0 if S0 is None else check_s0(params, S0))
     m = np.append(np.asarray(params.tether_masses, dtype=float), 0.0 if S0 is None else params.m_crawler)
@@ -101,6 +107,15 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     if joined is not None:
         raise ValueError(f"S0={S0!r} m is at the {joined}, which holds the crawler at t = 0: "
                          f"nothing to run; start it inside the tether")
+    v0 = drive.initial_speed(params, drive.parameters(params, float(S0)))
+    if v0 != 0.0:
+        # a speed drive without a ramp starts the crawler sliding at v0 toward the subsatellite
+        # (along -e) and the tether at -m_c v0 / M_total, so the centre of mass stays at rest
+        # (``model.drive.start_moving`` for the straight start): a translation, which keeps every
+        # constraint, the drive's rate included
+        v_tether = params.m_crawler * v0 / float(m.sum())
+        Y[N + 1:2 * N + 1] += v_tether * e
+        Y[2 * N + 1] += (v_tether - v0) * e
     return Y, k0
 
 

@@ -40,7 +40,7 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
     dims : int
         Columns of the states the system will integrate: 2 (X, Y; the orbit plane) or 3 (X, Y, Z;
         Z the orbit normal, ``docs/model.md`` 15.1), which size the multiplier work arrays. Three
-        only for the models converted to 3D (the rigid and the elastic tether, free crawler).
+        for every model, except the slack tether with a drive (planar only).
 
     Returns
     -------
@@ -53,9 +53,9 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
     minv = np.zeros_like(m)
     minv[:-1] = 1.0 / m[:-1]
     minv[-1] = 1.0 / params.m_crawler
-    if dims == 3 and params.drive != "none":
-        raise ValueError(f"three-dimensional states are built for a free crawler only (every tether model), "
-                         f"not drive={params.drive!r} (docs/model.md 15.9)")
+    if dims == 3 and params.drive != "none" and params.tether == "slack":
+        raise ValueError(f"drive={params.drive!r} with tether='slack': the slack tether's drive is planar; "
+                         "three-dimensional states run it with a free crawler (docs/model.md 15.9)")
     ws, lam = cs.workspace(params.n_particles, dims)
     k_axial, c_damp = 0.0, np.zeros(max(params.n_particles - 1, 1))
     n_acc = 0
@@ -67,10 +67,11 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
         n_acc = cs.ACC_ROWS
     drive = CODES["drive"][params.drive]
     if drive != cs.DRIVE_NONE:
-        # the two-row border's column and Schur work (speed), the friction pair's right-hand side
-        # (force); lam gets the drive and friction forces; the accumulators carry the clock
-        ws = np.zeros((7, ws.shape[1]))
-        lam = np.zeros(params.n_particles + 2)
+        # the drive's border column and its solution (speed), the friction pair's right-hand side
+        # (force): rows 5, 6 in the plane, 7, 8 in 3D; lam gets the drive and friction forces after
+        # the crawler's D - 1 multipliers; the accumulators carry the clock
+        ws = np.zeros((5 + 2 * (dims - 1), ws.shape[1]))
+        lam = np.zeros(params.n_particles + dims)
         n_acc = cs.ACC_ROWS
     env = environment(params)
     if env["env"]:

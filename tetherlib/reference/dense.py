@@ -247,10 +247,14 @@ def prescribed(t: float, par: np.ndarray) -> tuple[float, float, float]:
 
 
 def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, t: float = 0.0,
-                         max_iter: int = 200) -> tuple[np.ndarray, np.ndarray]:
+                         max_iter: int = 200, elastic: tuple[float, float] | None = None
+                         ) -> tuple[np.ndarray, np.ndarray]:
     """Accelerations (M, c) and (string, crawler) multipliers plus the drive and friction forces
     along the string (N - 1 + (c - 1),) + 2, from the dense KKT system with the crawler on
-    string k > 0 driven; c = 2 or 3 components.
+    string k > 0 driven; c = 2 or 3 components. ``elastic=(EA, zeta)`` (N, 1): the elastic
+    tether, its strings' pulls applied forces (as in :func:`elastic_accelerations`) and only the
+    crawler's rows constraints; the multipliers are then the crawler's (c - 1,) plus the two
+    forces.
 
     Speed drive: the constraint chi = w . d - u_p(t) |d|^2 is one more row; its Jacobian by
     central differences (exact: chi is quadratic in q), gamma = -(chi_qq[qdot, qdot]
@@ -276,6 +280,10 @@ def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, 
     Pq = constraint_jacobian(q, N, k, Lc)
     g = gamma(q, qd, N, k, Lc)
     Q0 = applied_forces(pos, vel, m, sys)
+    n_strings = N - 1
+    if elastic is not None:
+        Q0 += _string_pulls(pos, vel, m, sys, *elastic)[1]
+        Pq, g, n_strings = Pq[-nr:], g[-nr:], 0
     speed = sys.drive == DRIVE_SPEED
     if speed:
         s_p, v_p, a_p = prescribed(t, par)
@@ -310,13 +318,13 @@ def driven_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System, 
         Q[k] -= u * f * e
         sol = np.linalg.solve(kkt, np.concatenate([Q.ravel(), g]))
         lam = sol[nq:]
-        f_new = 0.0 if speed else -par[cdp.PAR_MU] * float(np.sqrt(np.sum(lam[N - 1:N - 1 + nr] ** 2))) * ell * np.tanh(sdot / par[cdp.PAR_CREEP])
+        f_new = 0.0 if speed else -par[cdp.PAR_MU] * float(np.sqrt(np.sum(lam[n_strings:n_strings + nr] ** 2))) * ell * np.tanh(sdot / par[cdp.PAR_CREEP])
         if abs(f_new - f_c) <= 1e-15 * max(abs(f_new), 1e-300):
             f_c = f_new
             break
         f_c = f_new
-    force = lam[N - 1 + nr] * float(np.dot(Pq[-1].reshape(M, c)[N], e)) if speed else thrust
-    return sol[:nq].reshape(M, c), np.concatenate([lam[:N - 1 + nr], [force, visc + f_c]])
+    force = lam[n_strings + nr] * float(np.dot(Pq[-1].reshape(M, c)[N], e)) if speed else thrust
+    return sol[:nq].reshape(M, c), np.concatenate([lam[:n_strings + nr], [force, visc + f_c]])
 
 
 def dense_rhs(sys: System, k: int):
@@ -354,17 +362,8 @@ def elastic_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
     Q = applied_forces(pos, vel, m, sys)
     if k == 0:
         Q[N] = 0.0
-    T = np.zeros(N - 1)
-    for j in range(1, N):
-        d = pos[j] - pos[j - 1]
-        ell = _length(d)
-        if ell <= Lc:
-            continue
-        rate = float(np.dot(d, vel[j] - vel[j - 1])) / ell
-        mu = m[j - 1] * m[j] / (m[j - 1] + m[j])
-        T[j - 1] = max(0.0, EA / Lc * (ell - Lc) + 2.0 * zeta * np.sqrt(EA / Lc * mu) * rate)
-        Q[j - 1] += T[j - 1] * d / ell
-        Q[j] -= T[j - 1] * d / ell
+    T, pulls = _string_pulls(pos, vel, m, sys, EA, zeta)
+    Q += pulls
     if k == 0:
         acc = Q / m[:, None]
         acc[N] = 0.0
@@ -379,3 +378,23 @@ def elastic_accelerations(pos: np.ndarray, vel: np.ndarray, k: int, sys: System,
     kkt[nq:, :nq] = row
     sol = np.linalg.solve(kkt, np.concatenate([Q.ravel(), g]))
     return sol[:nq].reshape(M, c), T
+
+
+def _string_pulls(pos: np.ndarray, vel: np.ndarray, m: np.ndarray, sys: System, EA: float,
+                  zeta: float) -> tuple[np.ndarray, np.ndarray]:
+    """The elastic strings' tensions (N-1,), N, from their definition (:func:`elastic_accelerations`)
+    and their pulls on the bodies (M, c), N."""
+    M, N, Lc = pos.shape[0], pos.shape[0] - 1, sys.Lc
+    T = np.zeros(N - 1)
+    Q = np.zeros_like(pos)
+    for j in range(1, N):
+        d = pos[j] - pos[j - 1]
+        ell = _length(d)
+        if ell <= Lc:
+            continue
+        rate = float(np.dot(d, vel[j] - vel[j - 1])) / ell
+        mu = m[j - 1] * m[j] / (m[j - 1] + m[j])
+        T[j - 1] = max(0.0, EA / Lc * (ell - Lc) + 2.0 * zeta * np.sqrt(EA / Lc * mu) * rate)
+        Q[j - 1] += T[j - 1] * d / ell
+        Q[j] -= T[j - 1] * d / ell
+    return T, Q
