@@ -279,20 +279,25 @@ def speed_crossing(t, pos, vel, J, forward, sys):
         if D == 3:  # hypot(h, 0) = h: a planar state in three columns crosses as the plane does
             ell = math.hypot(ell, pos[new, 2] - pos[new - 1, 2])
         sdot *= ell / sys.Lc
-    if D == 2:  # (the planar map as it was: the 2x2 inverse written out)
+    rx = sdot * ex - (vel[N, 0] - vel[J, 0])
+    ry = sdot * ey - (vel[N, 1] - vel[J, 1])
+    if D == 2 or (K[0, 2] == 0.0 and K[1, 2] == 0.0):
+        # the plane, or K decoupled in Z (a planar state in three columns): the planar map as it
+        # was, its 2x2 inverse written out, and Z on its own
         k00, k01, k10, k11 = K[0, 0], K[0, 1], K[1, 0], K[1, 1]
         det = k00 * k11 - k01 * k10
-        rx = sdot * ex - (vel[N, 0] - vel[J, 0])
-        ry = sdot * ey - (vel[N, 1] - vel[J, 1])
         px = (k11 * rx - k01 * ry) / det
         py = (-k10 * rx + k00 * ry) / det
         vel[N, 0] += mci * px
         vel[N, 1] += mci * py
         vel[J, 0] -= minv[J] * px
         vel[J, 1] -= minv[J] * py
+        if D == 3:
+            pz = (sdot * ez - (vel[N, 2] - vel[J, 2])) / K[2, 2]
+            vel[N, 2] += mci * pz
+            vel[J, 2] -= minv[J] * pz
     else:  # P = K^-1 (sdot e_new - u), K^-1 by eliminating Z first (``contact_matrix``)
-        r = (sdot * ex - (vel[N, 0] - vel[J, 0]), sdot * ey - (vel[N, 1] - vel[J, 1]),
-             sdot * ez - (vel[N, 2] - vel[J, 2]))
+        r = (rx, ry, sdot * ez - (vel[N, 2] - vel[J, 2]))
         for a in range(3):
             p = Ki[a, 0] * r[0] + Ki[a, 1] * r[1] + Ki[a, 2] * r[2]
             vel[N, a] += mci * p

@@ -52,10 +52,21 @@ def _solve_driven(minv, k, N, g1, g2, g, r1, r2, rd, three):
     c12 = row_corner(minv, k, N, g1, g2)
     c22 = row_corner(minv, k, N, g2, g2)
     c2d = row_corner(minv, k, N, g2, g)
+    if c12 == 0.0 and c2d == 0.0:  # psi_2 decoupled (a planar state): the planar formula, bit for bit
+        det = c11 * cdd - c1d * c1d
+        return (r1 * cdd - rd * c1d) / det, r2 / c22, (c11 * rd - c1d * r1) / det
     z1, z2 = elastic._solve_rows(c11, c12, c22, r1, r2, True)
     y1, y2 = elastic._solve_rows(c11, c12, c22, c1d, c2d, True)
     ld = (rd - c1d * z1 - c2d * z2) / (cdd - c1d * y1 - c2d * y2)
     return z1 - ld * y1, z2 - ld * y2, ld
+
+
+@njit(cache=True)
+def _solve2(c11, c12, c22, r1, r2):
+    # the crawler's two rows; decoupled (c12 = 0: a planar state) as the plane's 1x1, bit for bit
+    if c12 == 0.0:
+        return r1 / c11, r2 / c22
+    return elastic._solve_rows(c11, c12, c22, r1, r2, True)
 
 
 @njit(cache=True)
@@ -100,7 +111,7 @@ def accel(t, pos, vel, k, sys, acc):
     if three:
         c12, c22 = row_corner(minv, k, N, g1, g2), row_corner(minv, k, N, g2, g2)
         r2 = crawler_row_gamma(vel, k, N, a[3], a[4], a[5]) - row_times(k, N, g2, acc)
-        l1, l2 = elastic._solve_rows(c11, c12, c22, r1, r2, True)
+        l1, l2 = _solve2(c11, c12, c22, r1, r2)
     else:
         l1, l2 = r1 / c11, 0.0
     f_c = 0.0
@@ -108,8 +119,7 @@ def accel(t, pos, vel, k, sys, acc):
         _, _, _, _, ell = drive.chord(pos, k, N)
         sdot = drive.slip_speed(pos, vel, k, N)
         if three:
-            b1, b2 = elastic._solve_rows(c11, c12, c22, -_pair_response(pos, k, sys, g1),
-                                         -_pair_response(pos, k, sys, g2), True)
+            b1, b2 = _solve2(c11, c12, c22, -_pair_response(pos, k, sys, g1), -_pair_response(pos, k, sys, g2))
             f_c = drive.coulomb2(l1, l2, b1, b2, ell, sdot, sys.drive_par)
         else:
             b1, b2 = -_pair_response(pos, k, sys, g1) / c11, 0.0

@@ -67,6 +67,14 @@ def mask_driven(sys, ws, three, rhs):
 
 
 @njit(cache=True)
+def _zero(col, lo, hi):
+    for j in range(lo, hi):
+        if col[j] != 0.0:
+            return False
+    return True
+
+
+@njit(cache=True)
 def solve_driven(ws, three, k, c11, c12, c22, c1d, c2d, cdd, rhs, r1, r2, rd):
     """Solve the strings' system bordered by the crawler's rows (D - 1) and the drive's row (b_d
     in ``_cols``) in O(N); ``rhs`` is overwritten by the string multipliers; returns
@@ -77,13 +85,19 @@ def solve_driven(ws, three, k, c11, c12, c22, c1d, c2d, cdd, rhs, r1, r2, rd):
         l1, ld = rigid.solve_rows(diag, off, b1, bd, c11, c1d, cdd, 2, k, rhs, r1, rd, cp, x2, xd)
         return l1, 0.0, ld
     ns = diag.shape[0]
+    lo, hi = max(0, k - 2), min(ns, k + 1)  # the border columns' only non-zeros
+    if c12 == 0.0 and c2d == 0.0 and _zero(b2, lo, hi):
+        # the out-of-plane row decoupled (a planar state in three columns): the planar solve of
+        # (psi_1, chi), bit for bit, and psi_2 on its own
+        l1, ld = rigid.solve_rows(diag, off, b1, bd, c11, c1d, cdd, 2, k, rhs, r1, rd, cp, x2, xd)
+        return l1, r2 / c22, ld
     l1, l2 = rigid.solve_rows(diag, off, b1, b2, c11, c12, c22, 2, k, rhs, r1, r2, cp, x2, x3)
     for j in range(ns):
         xd[j] = bd[j]
     y1, y2 = rigid.solve_rows(diag, off, b1, b2, c11, c12, c22, 2, k, xd, c1d, c2d, cp, x2, x3)
     hz = c1d * l1 + c2d * l2
     hy = c1d * y1 + c2d * y2
-    for j in range(max(0, k - 2), min(ns, k + 1)):  # b_d's only non-zeros
+    for j in range(lo, hi):
         hz += bd[j] * rhs[j]
         hy += bd[j] * xd[j]
     ld = (rd - hz) / (cdd - hy)
