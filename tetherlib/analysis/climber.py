@@ -270,7 +270,7 @@ def docked(result: SimulationResult) -> tuple[TetherParams, np.ndarray]:
     Y[M + j] = (m_end * Y[M + j] + mc * Y[M + N]) / (m_end + mc)
     Y[N] = Y[j]
     Y[M + N] = Y[M + j]
-    project_velocities(Y[:M], Y[M:], 0, build_system(q, with_crawler=False))
+    project_velocities(Y[:M], Y[M:], 0, build_system(q, with_crawler=False, dims=Y.shape[1]))
     return q, Y
 
 
