@@ -33,16 +33,18 @@ def _rel(a, b):
 
 @pytest.mark.parametrize("tether, drive, S0, t_end", [
     ("rigid", SPEED, 600.0, 700.0),
+    ("slack", SPEED, 600.0, 1400.0),
     ("rigid", FORCE, 700.0, 1500.0),
     ("elastic", {"drive_speed": -0.5}, 1000.0, 500.0),
     ("elastic", {"drive_force": 0.01, "friction": 0.1, "friction_viscous": 0.01}, 500.0, 800.0),
 ])
 def test_planar_driven_start_in_three_columns_is_the_planar_run(tether, drive, S0, t_end):
-    base = MAST.with_(n_particles=21) if tether == "rigid" else MAST_6.with_(tether="elastic")
+    base = {"rigid": MAST.with_(n_particles=21), "slack": MAST.with_(n_particles=21, tether="slack"),
+            "elastic": MAST_6.with_(tether="elastic")}[tether]
     p = base.with_(**drive)
     first = simulate(p, S0, t_end=1.0)
     Y0, k0 = first.Y[0], int(first.k[0])
-    kw = dict(t_end=t_end, dt_out=50.0) if tether == "rigid" else dict(t_end=t_end, dt_out=50.0, rtol=1e-10, atol=1e-8)
+    kw = dict(t_end=t_end, dt_out=50.0) if tether != "elastic" else dict(t_end=t_end, dt_out=50.0, rtol=1e-10, atol=1e-8)
     r2 = simulate(p, None, initial=(Y0, k0), **kw)
     r3 = simulate(p, None, initial=(_lift(Y0), k0), **kw)
     assert r3.Y.shape[2] == 3 and np.all(r3.Y[..., 2] == 0.0)
@@ -50,6 +52,8 @@ def test_planar_driven_start_in_three_columns_is_the_planar_run(tether, drive, S
     assert np.array_equal(r3.Y[..., :2], r2.Y) and np.array_equal(r3.drive_force, r2.drive_force)
     assert np.array_equal(r3.tension, r2.tension)
     assert abs(r3.s[-1] - S0) > 50.0  # the crawler went somewhere
+    if tether == "slack":
+        assert r2.stats["snaps"] >= 1 and r3.stats["snaps"] == r2.stats["snaps"]  # through slack phases
 
 
 # -- 2. driven 3D runs: balance, residual, the prescribed arc length ----------------------------
@@ -92,6 +96,19 @@ def test_rolled_force_drive_closes_the_balance_with_friction():
     # independent: the thrust's work is F times the distance slid along the tether
     assert r.drive_work[-1] == pytest.approx(-1e-3 * (r.s[-1] - S0), rel=1e-8)
     assert r.friction_loss[-1] > 1e-4 * r.energy_scale and np.all(np.diff(r.friction_loss) >= -1e-15)
+
+
+def test_rolled_slack_tether_with_a_speed_drive_keeps_its_balance():
+    p = MAST.with_(n_particles=21, tether="slack", **SPEED)
+    r = simulate(p, None, initial=turned_state(p, 600.0, 0.0, 20 * DEG), t_end=1400.0, dt_out=10.0)
+    assert r.end == "subsatellite" and r.stats["snaps"] >= 1
+    assert np.abs(r.Y[:, :21, 2]).max() > 100.0
+    assert np.all(r.tension >= 0.0)
+    on = r.k > 0
+    s_p, _, _ = cd_prescribed(r, p)
+    assert np.max(np.abs(r.s[on] - s_p[on])) < 1e-9
+    assert abs(r.energy[-1] - r.energy[0]) > 1e-3 * r.energy_scale
+    assert r.energy_drift < 1e-6  # the impacts' losses and the drive's work in them booked (the slack bound)
 
 
 def _elastic_rolled(p, S0, roll):
@@ -209,14 +226,6 @@ def test_coulomb_root_reduces_to_the_planar_formula():
 # -- 5. what is still refused -------------------------------------------------------------------
 
 def test_still_refused_in_3d():
-    slack = MAST.with_(n_particles=11, tether="slack", drive_speed=0.3, drive_ramp=100.0)
-    Y0, k0 = turned_state(slack.with_(drive_speed=None, drive_ramp=0.0), 600.0, 0.0, 0.2)
-    with pytest.raises(ValueError, match="tether='slack'"):
-        simulate(slack, None, initial=(Y0, k0), t_end=10.0)
-    with pytest.raises(ValueError, match="tether='slack'"):
-        build_system(slack, S0=600.0, dims=3)
-    with pytest.raises(ValueError, match="tether='slack'"):
-        turned_state(slack, 600.0, 0.0, 0.2)
     with pytest.raises(ValueError, match="tether='elastic'"):
         turned_state(MAST_6.with_(tether="elastic", drive_speed=0.3), 600.0, 0.0, 0.2)
     rigid = MAST.with_(n_particles=11, **SPEED)

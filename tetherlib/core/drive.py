@@ -222,8 +222,9 @@ def coulomb2(l01, l02, b1, b2, ell, sdot, par):
 
 @njit(cache=True)
 def coulomb_root(a, l01, l02, b1, b2):
-    """g >= 0 with g = |lam0 + a beta g| (the friction's |lam_c|, 1/m... per unit of the
-    multipliers), the smaller root of the quadratic of :func:`coulomb2`; NaN if none."""
+    """The smaller g >= 0 with g = |lam0 + a beta g| (g = |lam_c|, the crawler's multipliers'
+    norm at the consistent friction f = a g; a in m, beta in 1/m), the root of the quadratic of
+    :func:`coulomb2`; NaN if there is none."""
     ll = l01 * l01 + l02 * l02
     ap = a * (l01 * b1 + l02 * b2)
     A = 1.0 - a * a * (b1 * b1 + b2 * b2)

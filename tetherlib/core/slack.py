@@ -132,7 +132,7 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
     0 and the drive's rate the prescribed one at time t (s): dv = M^-1 J^T Lambda (not applied),
     the string impulses in ``sys.lam[:N-1]`` (kg/s; < 0 pulls)."""
     if pos.shape[1] == 3:
-        _impulse_solve3(pos, vel, k, sys, target, dv)
+        _impulse_solve3(t, pos, vel, k, sys, target, dv)
         return
     N = pos.shape[0] - 1
     ns = N - 1
@@ -160,9 +160,10 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
 
 
 @njit(cache=True)
-def _impulse_solve3(pos, vel, k, sys, target, dv):
+def _impulse_solve3(t, pos, vel, k, sys, target, dv):
     """:func:`_impulse_solve` in three components: the crawler's two rows (``rigid``'s axes, as
-    its velocity projection), no drive (the drives are planar)."""
+    its velocity projection) and the speed drive's row (``rigid_drive.solve_driven``)."""
+    N = pos.shape[0] - 1
     ns = pos.shape[0] - 2
     minv, lam, ws = sys.minv, sys.lam, sys.ws
     diag, off, b1, cp, x2, b2, x3 = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
@@ -173,10 +174,21 @@ def _impulse_solve3(pos, vel, k, sys, target, dv):
     r1, r2 = rigid.rows_times(pos, k, axes, vel)
     for j in range(ns):
         rhs[j] = target[j] - rhs[j]
+    dv[:, :] = 0.0
+    if sys.drive == DRIVE_SPEED and k > 0:
+        u_p, du, _ = drive.string_target(t, k, sys)
+        g = drive.speed_gradients(pos, k, N, u_p)
+        g1 = crawler_row(pos, k, N, axes[0], axes[1], axes[2])
+        g2 = crawler_row(pos, k, N, axes[3], axes[4], axes[5])
+        _, _, _, c1d, c2d, cdd = rigid_drive.driven_block(pos, minv, k, g1, g2, g, ws, True)
+        rd = drive.speed_velocity_target(pos, k, N, du) - row_times(k, N, g, vel)
+        rigid_drive.mask_driven(sys, ws, True, rhs)
+        l1, l2, ld = rigid_drive.solve_driven(ws, True, k, c11, c12, c22, c1d, c2d, cdd, rhs, -r1, -r2, rd)
+        rigid_drive.apply_driven(pos, minv, k, g1, g2, g, rhs, l1, l2, ld, dv)
+        return
     rigid.mask_rows(sys.taut, diag, off, b1, rhs)
     rigid.mask_rows(sys.taut, diag, off, b2, rhs)
     l1, l2 = rigid.solve_rows(diag, off, b1, b2, c11, c12, c22, 2, k, rhs, -r1, -r2, cp, x2, x3)
-    dv[:, :] = 0.0
     rigid.apply_rows(pos, minv, k, axes, rhs, l1, l2, dv)
 
 

@@ -65,9 +65,9 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     Parameters
     ----------
     params : TetherParams
-        A rigid tether (with or without a drive) or a slack one without drive (every string at
-        its length: taut). With a speed drive that has no ramp the crawler starts sliding at
-        the drive's speed relative to the tether, the centre of mass at rest.
+        A rigid or slack tether, with or without a drive (every string at its length: taut).
+        With a speed drive that has no ramp the crawler starts sliding at the drive's speed
+        relative to the tether, the centre of mass at rest.
     S0 : float or None
         The crawler's arc length from the mother, m; None: no crawler. On a joint it starts on the
         string its acceleration points into (``starting_string``, as the planar start); at an end
@@ -87,9 +87,6 @@ def turned_state(params: TetherParams, S0: float | None, pitch: float, roll: flo
     if params.tether not in ("rigid", "slack"):
         raise ValueError(f"turned_state builds a tether of strings at their length (rigid or slack), "
                          f"not tether={params.tether!r} (docs/model.md 15.9)")
-    if params.tether == "slack" and params.drive != "none":
-        raise ValueError(f"drive={params.drive!r} with tether='slack': the slack tether's drive is planar "
-                         "(docs/model.md 15.9)")
     N, Lc = params.n_particles, params.string_length
     s = np.append(np.arange(N) * Lc, 0.0 if S0 is None else check_s0(params, S0))
     m = np.append(np.asarray(params.tether_masses, dtype=float), 0.0 if S0 is None else params.m_crawler)

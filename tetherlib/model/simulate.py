@@ -64,9 +64,8 @@ def simulate(params: TetherParams = MAST, S0: float | None = 600.0, t_end: float
         15.1, e.g. ``tetherlib.analysis.dumbbell3d.straight_start``) as in ``SimulationResult.Y``,
         and the crawler's string ``k0`` (0: no crawler). It must satisfy the constraints to 1e-8 m;
         S0 must then be None. Three columns: the run is integrated in 3D (every tether model and
-        either method, the rigid and the elastic tether with a drive too, ``crossing`` elastic or
-        plastic; not the slack tether with a drive) and the result's states have three columns;
-        two: the planar run, as before.
+        either method, with or without a drive, ``crossing`` elastic or plastic) and the result's
+        states have three columns; two: the planar run, as before.
     max_output_bytes : float
         Refuse a run whose output arrays would take more memory than this, bytes (default 2 GiB).
     method : {"dop853", "verlet"} or None
@@ -264,9 +263,6 @@ def _check_initial(params: TetherParams, S0, initial) -> tuple[np.ndarray, int, 
     if Y0.shape[1] == 3 and params.crossing == "paper":
         raise ValueError(f"crossing={params.crossing!r} is planar by construction: a 3D initial state (3 columns) "
                          "runs the elastic or plastic crossing (docs/model.md 15.5); give 2 columns for a planar run")
-    if Y0.shape[1] == 3 and params.drive != "none" and params.tether == "slack":
-        raise ValueError(f"drive={params.drive!r} with tether='slack' is planar: a 3D initial state (3 columns) runs "
-                         "the slack tether with a free crawler (docs/model.md 15.9); give 2 columns for a planar run")
     if isinstance(k0, bool) or not isinstance(k0, (int, np.integer)) or not 0 <= k0 <= N - 1:
         raise ValueError(f"initial k0={k0!r} must be an integer string index in 0..{N - 1} (0: no crawler)")
     sys = build_system(params, dims=Y0.shape[1])

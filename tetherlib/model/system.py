@@ -39,8 +39,8 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
         starts (None: the profile is undefined, NaN, and a speed-driven run fails at once).
     dims : int
         Columns of the states the system will integrate: 2 (X, Y; the orbit plane) or 3 (X, Y, Z;
-        Z the orbit normal, ``docs/model.md`` 15.1), which size the multiplier work arrays. Three
-        for every model, except the slack tether with a drive (planar only).
+        Z the orbit normal, ``docs/model.md`` 15.1), which size the multiplier work arrays (every
+        tether model and drive).
 
     Returns
     -------
@@ -53,9 +53,6 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
     minv = np.zeros_like(m)
     minv[:-1] = 1.0 / m[:-1]
     minv[-1] = 1.0 / params.m_crawler
-    if dims == 3 and params.drive != "none" and params.tether == "slack":
-        raise ValueError(f"drive={params.drive!r} with tether='slack': the slack tether's drive is planar; "
-                         "three-dimensional states run it with a free crawler (docs/model.md 15.9)")
     ws, lam = cs.workspace(params.n_particles, dims)
     k_axial, c_damp = 0.0, np.zeros(max(params.n_particles - 1, 1))
     n_acc = 0
