@@ -226,8 +226,13 @@ def test_coulomb_root_reduces_to_the_planar_formula():
 # -- 5. what is still refused -------------------------------------------------------------------
 
 def test_still_refused_in_3d():
+    elastic = MAST_6.with_(tether="elastic", drive_speed=0.3, drive_ramp=100.0)
     with pytest.raises(ValueError, match="tether='elastic'"):
-        turned_state(MAST_6.with_(tether="elastic", drive_speed=0.3), 600.0, 0.0, 0.2)
+        turned_state(elastic, 600.0, 0.0, 0.2)
+    # the elastic tether's drive runs with DOP853 only, in the plane as in 3D
+    Y0, k0 = _elastic_rolled(elastic, 400.0, 0.2)
+    with pytest.raises(ValueError, match="method='verlet'"):
+        simulate(elastic, None, initial=(Y0, k0), t_end=10.0, method="verlet")
     rigid = MAST.with_(n_particles=11, **SPEED)
     Y0, k0 = turned_state(rigid, 600.0, 0.0, 0.2)
     with pytest.raises(ValueError, match="crossing='paper'"):

@@ -39,7 +39,8 @@ def rolled_start(params: TetherParams, S0: float | None, roll: float, pitch: flo
     Parameters
     ----------
     params : TetherParams
-        A rigid tether without drive.
+        A rigid (or slack) tether, with or without a drive (a speed drive without a ramp starts
+        the crawler sliding at its speed, ``turned_state``).
     S0 : float or None
         Crawler's arc length from the mother, m; None: no crawler.
     roll, pitch : float
