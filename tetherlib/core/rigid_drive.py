@@ -149,14 +149,19 @@ def pair_rhs(pos, minv, k, g1, g2, col):
     if k <= N - 2:
         ux, uy, uz = diff3(pos, k + 1, k)
         col[k] = ux * akx + uy * aky + uz * akz
-    r = np.zeros(2)
-    for i in range(pos.shape[1] - 1):
-        g = g1 if i == 0 else g2
-        s = g[0] * acx + g[1] * acy + g[3] * akx + g[4] * aky + g[6] * amx + g[7] * amy
-        if three:
-            s += g[2] * acz + g[5] * akz + g[8] * amz
-        r[i] = -s
-    return r[0], r[1]
+    r1 = _row_pair(g1, acx, acy, acz, akx, aky, akz, amx, amy, amz, three)
+    r2 = _row_pair(g2, acx, acy, acz, akx, aky, akz, amx, amy, amz, three) if three else 0.0
+    return r1, r2
+
+
+@njit(cache=True)
+def _row_pair(g, acx, acy, acz, akx, aky, akz, amx, amy, amz, three):
+    # -g . a of a crawler row and the unit pair's accelerations (the in-plane sum first, in the
+    # planar order)
+    s = g[0] * acx + g[1] * acy + g[3] * akx + g[4] * aky + g[6] * amx + g[7] * amy
+    if three:
+        s += g[2] * acz + g[5] * akz + g[8] * amz
+    return -s
 
 
 @njit(cache=True)
