@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from . import drive, rigid, rigid_drive
-from .geometry import PLANAR_AXES, crawler_axes, crawler_gradients, diff3
+from .geometry import PLANAR_AXES, crawler_axes, crawler_row, diff3, row_times
 from .system import DRIVE_NONE, DRIVE_SPEED
 
 #: a snap slower than this (relative speed of the string's ends along it, m/s) is plastic (e = 0):
@@ -132,7 +132,7 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
     0 and the drive's rate the prescribed one at time t (s): dv = M^-1 J^T Lambda (not applied),
     the string impulses in ``sys.lam[:N-1]`` (kg/s; < 0 pulls)."""
     if pos.shape[1] == 3:
-        _impulse_solve3(pos, vel, k, sys, target, dv)
+        _impulse_solve3(t, pos, vel, k, sys, target, dv)
         return
     N = pos.shape[0] - 1
     ns = N - 1
@@ -145,18 +145,14 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
         rhs[j] = target[j] - rhs[j]
     dv[:, :] = 0.0
     if sys.drive == DRIVE_SPEED and k > 0:
-        col, x3 = ws[5], ws[6]
         u_p, du, _ = drive.string_target(t, k, sys)
         g = drive.speed_gradients(pos, k, N, u_p)
-        gp = crawler_gradients(pos, k, N)
-        rigid_drive.border_column(pos, minv, k, g, col)
-        r2 = drive.speed_velocity_target(pos, k, N, du) - rigid_drive.row_times(k, N, g, vel)
-        rigid_drive.mask(sys, diag, off, bvec, col, rhs)
-        lam_c, lam_d = rigid_drive.solve_bordered2(
-            diag, off, bvec, col, corner, rigid_drive.corner(minv, k, N, gp, g),
-            rigid_drive.corner(minv, k, N, g, g), k, rhs, rc, r2, cp, x2, x3)
-        rigid.apply_constraint_forces(pos, minv, k, rhs, lam_c, dv)
-        rigid_drive.apply_row(minv, k, N, g, lam_d, dv)
+        g1 = crawler_row(pos, k, N, 0.0, 0.0, 1.0)
+        _, _, _, c1d, _, cdd = rigid_drive.driven_block(pos, minv, k, g1, g1, g, ws, False)
+        r2 = drive.speed_velocity_target(pos, k, N, du) - row_times(k, N, g, vel)
+        rigid_drive.mask_driven(sys, ws, False, rhs)
+        lam_c, _, lam_d = rigid_drive.solve_driven(ws, False, k, corner, 0.0, 1.0, c1d, 0.0, cdd, rhs, rc, 0.0, r2)
+        rigid_drive.apply_driven(pos, minv, k, g1, g1, g, rhs, lam_c, 0.0, lam_d, dv)
         return
     rigid.mask_rows(sys.taut, diag, off, bvec, rhs)
     lam_c = rigid.solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2)
@@ -164,9 +160,10 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
 
 
 @njit(cache=True)
-def _impulse_solve3(pos, vel, k, sys, target, dv):
+def _impulse_solve3(t, pos, vel, k, sys, target, dv):
     """:func:`_impulse_solve` in three components: the crawler's two rows (``rigid``'s axes, as
-    its velocity projection), no drive (the drives are planar)."""
+    its velocity projection) and the speed drive's row (``rigid_drive.solve_driven``)."""
+    N = pos.shape[0] - 1
     ns = pos.shape[0] - 2
     minv, lam, ws = sys.minv, sys.lam, sys.ws
     diag, off, b1, cp, x2, b2, x3 = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
@@ -177,10 +174,21 @@ def _impulse_solve3(pos, vel, k, sys, target, dv):
     r1, r2 = rigid.rows_times(pos, k, axes, vel)
     for j in range(ns):
         rhs[j] = target[j] - rhs[j]
+    dv[:, :] = 0.0
+    if sys.drive == DRIVE_SPEED and k > 0:
+        u_p, du, _ = drive.string_target(t, k, sys)
+        g = drive.speed_gradients(pos, k, N, u_p)
+        g1 = crawler_row(pos, k, N, axes[0], axes[1], axes[2])
+        g2 = crawler_row(pos, k, N, axes[3], axes[4], axes[5])
+        _, _, _, c1d, c2d, cdd = rigid_drive.driven_block(pos, minv, k, g1, g2, g, ws, True)
+        rd = drive.speed_velocity_target(pos, k, N, du) - row_times(k, N, g, vel)
+        rigid_drive.mask_driven(sys, ws, True, rhs)
+        l1, l2, ld = rigid_drive.solve_driven(ws, True, k, c11, c12, c22, c1d, c2d, cdd, rhs, -r1, -r2, rd)
+        rigid_drive.apply_driven(pos, minv, k, g1, g2, g, rhs, l1, l2, ld, dv)
+        return
     rigid.mask_rows(sys.taut, diag, off, b1, rhs)
     rigid.mask_rows(sys.taut, diag, off, b2, rhs)
     l1, l2 = rigid.solve_rows(diag, off, b1, b2, c11, c12, c22, 2, k, rhs, -r1, -r2, cp, x2, x3)
-    dv[:, :] = 0.0
     rigid.apply_rows(pos, minv, k, axes, rhs, l1, l2, dv)
 
 
