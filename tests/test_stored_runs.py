@@ -127,3 +127,35 @@ def test_the_code_still_makes_a_stored_run(monkeypatch):
     assert np.array_equal(old.t[ga], new.t[gb])
     assert float(np.max(np.abs(old.positions[ga] - new.positions[gb]))) < 1e-9
     assert math.isfinite(new.t_final)
+
+
+def test_an_ensemble_is_stored_only_when_recomputing_and_read_back_without_runs(monkeypatch, tmp_path):
+    from tetherlib.analysis import ensemble as ens
+    monkeypatch.delenv(stored_runs.RECOMPUTE_ENV, raising=False)
+    monkeypatch.setenv(stored_runs.ENV, str(tmp_path))
+    args = (tl.MAST_6, 650.0, 2, 1e-6)
+    kw = {"t_end": 200.0, "max_workers": 1, "progress": False, "stored": True}
+    a = ens.ensemble(*args, **kw)
+    assert list(tmp_path.iterdir()) == []  # not stored, not recomputing: made, nothing written
+    monkeypatch.setenv(stored_runs.RECOMPUTE_ENV, "1")
+    b = ens.ensemble(*args, **kw)
+    files = sorted(p.suffix for p in tmp_path.iterdir())
+    assert files == [".json", ".jsonl"]
+    monkeypatch.delenv(stored_runs.RECOMPUTE_ENV)
+    calls = []
+
+    def ran(*args, **kwargs):
+        calls.append(1)
+        raise RuntimeError("members ran")
+
+    monkeypatch.setattr(ens, "run_records", ran)
+    c = ens.ensemble(*args, **kw)
+    assert calls == []  # loaded, nothing run
+    for col in ("member", "end", "arrival_time", "t_final", "s_final"):
+        nan = b[col].dtype.kind == "f"
+        assert np.array_equal(b[col], c[col], equal_nan=nan) and np.array_equal(a[col], c[col], equal_nan=nan)
+    meta = json.loads(next(tmp_path.glob("*.json")).read_text())
+    assert meta["kwargs"]["members"] == 2 and meta["S0"] == 650.0
+    with pytest.raises(RuntimeError, match="members ran"):  # another perturbation: another name, not stored
+        ens.ensemble(tl.MAST_6, 650.0, 2, 2e-6, t_end=200.0, max_workers=1, progress=False, stored=True)
+    assert calls == [1]

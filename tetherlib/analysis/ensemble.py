@@ -24,6 +24,7 @@ ends, fractions and quantiles (``tetherlib.analysis.ensemble_summary``).
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +33,7 @@ from ..model import options as opt
 from ..model.initial import check_s0, starting_string, straight_state
 from ..model.params import MAST, TetherParams
 from ..model.simulate import simulate
-from . import sweeps
+from . import stored_runs, sweeps
 from .ensemble_summary import records, summarise  # noqa: F401 -- part of this module's API
 from .sweep_files import read_records
 from .sweep_run import run_records
@@ -192,7 +193,7 @@ def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, 
              kind: str = "s0", seed: int = 0, *, t_end: float = opt.T_END, dt_out: float = 50.0,
              rtol: float = opt.RTOL, atol: float = opt.ATOL, max_steps: int = MAX_STEPS, out=None, executor=None,
              max_workers: int = 2, progress: bool = True, resume: bool = True,
-             retry_failed: bool = False) -> np.ndarray:
+             retry_failed: bool = False, stored: bool = False) -> np.ndarray:
     """Run an ensemble of twin runs and return its table (one row per member, ``columns()``).
 
     Parameters
@@ -219,6 +220,11 @@ def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, 
     out, executor, max_workers, progress, resume, retry_failed
         As in :func:`tetherlib.analysis.sweeps.sweep`: ``out`` keeps finished members and a rerun
         resumes from it.
+    stored : bool
+        An ensemble too slow for every ``make reproduce``: its table is loaded from the repository's
+        stored runs when they are on and hold it, and written there only when they are being
+        recomputed (:mod:`tetherlib.analysis.stored_runs`; named by ``params``, ``S0`` and the
+        arguments above from ``members`` to ``max_steps``).
 
     Returns
     -------
@@ -235,11 +241,34 @@ def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, 
         raise ValueError(f"max_workers={max_workers!r} must be an integer >= 1")
     if executor is not None and executor != "serial" and not hasattr(executor, "submit"):
         raise ValueError(f"executor={executor!r} has no submit(); give an Executor, a dask Client, 'serial' or None")
+    path = _stored_path(params, S0, members, perturb, kind, seed, t_end, dt_out, rtol, atol, max_steps) if stored else None
+    if path is not None and not stored_runs.recomputing():
+        if path.is_file():
+            return table(sorted(read_records(path, columns()), key=lambda r: r.get("member")))
+        path = None  # not stored: made as usual, nothing written
+    if path is not None:
+        path.unlink(missing_ok=True)
+        out, resume, t0 = path, False, time.perf_counter()
     ids = [sweeps.case_id(c) for c in cases]
     recs = run_records(cases, ids, out, executor, run=run_member, failed=failed_member, code=code_fingerprint(),
                        columns=columns(), max_workers=max_workers, progress=progress, resume=resume,
                        retry_failed=retry_failed, label="ensemble")
+    if path is not None:
+        spec = _stored_spec(members, perturb, kind, seed, t_end, dt_out, rtol, atol, max_steps)
+        stored_runs.write_provenance(path.with_suffix(".json"),
+                                     stored_runs.provenance(params, S0, spec, time.perf_counter() - t0))
     return table(recs)
+
+
+def _stored_spec(members, perturb, kind, seed, t_end, dt_out, rtol, atol, max_steps) -> dict:
+    return {"members": members, "perturb": perturb, "kind": kind, "seed": seed, "t_end": t_end, "dt_out": dt_out,
+            "rtol": rtol, "atol": atol, "max_steps": max_steps}
+
+
+def _stored_path(params, S0, *spec) -> Path | None:
+    """Where the repository stores this ensemble's table (``NAME.jsonl``), None when stored runs are off."""
+    where = stored_runs.folder()
+    return None if where is None else where / f"{stored_runs.key(params, S0, _stored_spec(*spec))}.jsonl"
 
 
 def table(recs: list[dict]) -> np.ndarray:

@@ -126,17 +126,26 @@ def load(name: str, where: Path) -> tuple[SimulationResult, dict] | None:
                          f"'python -m tetherlib reproduce --recompute-stored'") from err
 
 
+def write_provenance(path: Path, meta: dict) -> None:
+    """Write a stored result's provenance (:func:`provenance`) beside it, atomically."""
+    _atomic(Path(path), lambda p: Path(p).write_text(json.dumps(meta, indent=1)))
+
+
+def _atomic(path: Path, write) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.chmod(tmp, 0o644)  # mkstemp's 0600 is for secrets; these are the repository's files
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
 def _write(name: str, where: Path, result: SimulationResult, meta: dict) -> None:
-    where.mkdir(parents=True, exist_ok=True)
-    for suffix, write in ((".npz", result.save), (".json", lambda p: Path(p).write_text(json.dumps(meta, indent=1)))):
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=suffix, dir=where)
-        os.close(fd)
-        try:
-            write(tmp)
-            os.chmod(tmp, 0o644)  # mkstemp's 0600 is for secrets; these are the repository's files
-            os.replace(tmp, where / f"{name}{suffix}")
-        finally:
-            Path(tmp).unlink(missing_ok=True)
+    _atomic(where / f"{name}.npz", result.save)
+    write_provenance(where / f"{name}.json", meta)
 
 
 def stored(make, params, S0, kwargs: dict) -> tuple[SimulationResult, bool]:
