@@ -101,8 +101,14 @@ def _rebuilt(meta):
 @pytest.mark.parametrize("path", STORED, ids=[p.stem for p in STORED])
 def test_every_stored_run_is_named_by_what_it_is(path):
     meta = json.loads(path.read_text())
-    r = tl.SimulationResult.load(path.with_suffix(".npz"))
-    assert r.params.as_dict() == TetherParams(**meta["params"]).as_dict()
+    if path.with_suffix(".jsonl").is_file():  # an ensemble's table: as many members as it was made of
+        from tetherlib.analysis import ensemble as ens
+        table, info = ens.stored(path.with_suffix(".jsonl"))
+        assert info["members"] == meta["kwargs"]["members"] == len(table)
+        assert np.array_equal(table["member"], np.arange(len(table)))
+    else:
+        r = tl.SimulationResult.load(path.with_suffix(".npz"))
+        assert r.params.as_dict() == TetherParams(**meta["params"]).as_dict()
     rebuilt = _rebuilt(meta)
     if rebuilt is not None:
         assert stored_runs.key(*rebuilt) == path.stem
@@ -115,7 +121,8 @@ def test_the_code_still_makes_a_stored_run(monkeypatch):
     bits grow into visible differences, so later times are a sample and not compared)."""
     monkeypatch.delenv("TETHERLIB_ROUNDOFF", raising=False)
     candidates = [(json.loads(p.read_text()), p) for p in STORED]
-    candidates = [(m["wall_time_s"], p, _rebuilt(m)) for m, p in candidates if _rebuilt(m) is not None]
+    candidates = [(m["wall_time_s"], p, _rebuilt(m)) for m, p in candidates
+                  if _rebuilt(m) is not None and p.with_suffix(".npz").is_file()]
     assert candidates, "no stored run can be rebuilt from its file"
     _, path, (params, S0, kwargs) = min(candidates, key=lambda c: c[0])
     old = tl.SimulationResult.load(path.with_suffix(".npz"))

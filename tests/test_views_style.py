@@ -39,11 +39,11 @@ from tetherlib.analysis import orbit_study as ost  # noqa: E402
 from tetherlib.analysis.ensemble_summary import summarise  # noqa: E402
 from tetherlib.analysis import out_of_plane as oop  # noqa: E402
 from tetherlib.views import elastic_figures, late_phase_figures, orbit_figures, paper_figures, study_figures  # noqa: E402
-from tetherlib.views import projection_figures  # noqa: E402
+from tetherlib.views import libration_figures, projection_figures  # noqa: E402
 
 #: the modules of the public figure functions (each returns a Figure)
 FIGURE_MODULES = (paper_figures, study_figures, elastic_figures, cf, late_phase_figures, orbit_figures,
-                  projection_figures)
+                  projection_figures, libration_figures)
 
 
 @pytest.fixture(scope="module")
@@ -105,6 +105,9 @@ def kinds(runs):
         "projections": lambda: projection_figures.plot_projections(rolled),
         "dumbbell_angles": lambda: projection_figures.plot_dumbbell_angles(dumbbells),
         "roll_transit": lambda: projection_figures.plot_roll_transit(rolled),
+        "chord_angles": lambda: libration_figures.plot_chord_angles(
+            {"roll 0°": rolled["roll 0°"], "roll 20°, twice": [rolled["roll 20°"], rolled["roll 20°"]]},
+            marks={"docked": 600.0}),
         "eccentric_libration": lambda: orbit_figures.plot_eccentric_libration(librations),
         "tilt_vs_altitude": lambda: orbit_figures.plot_tilt_vs_altitude(h_curve, closed, tilts),
         "tether_shapes": lambda: orbit_figures.plot_tether_shapes(shapes),

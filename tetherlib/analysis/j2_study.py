@@ -51,7 +51,7 @@ def libration_row(result, label: str) -> dict:
 
 
 def j2_libration(params: TetherParams | None = None, S0: float | None = None, t_end: float = DAY,
-                 dt_out: float = 60.0) -> pd.DataFrame:
+                 dt_out: float = 60.0, keep_runs: bool = False):
     """The tether on an ISS-like orbit with and without J2: a table of one row per case.
 
     Parameters
@@ -73,11 +73,13 @@ def j2_libration(params: TetherParams | None = None, S0: float | None = None, t_
         J2), ``energy_drift`` (of M n^2 L^2: the inertial energy with the J2 potential; the
         circular orbit's without), ``angular_momentum_drift``, ``crossings``, ``end``, ``wall_s``.
         Without J2 the straight start is an equilibrium: both amplitudes and Z stay 0.
+    keep_runs : bool
+        Also return the runs: (table, {"Kepler": result, "J2": result}).
     """
     if params is None:
         from .. import MAST
         params = MAST.with_(n_particles=21, **ISS)
-    rows = []
+    rows, runs = [], {}
     for j2 in (False, True):
         p = params.with_(j2=j2)
         initial = None
@@ -88,4 +90,5 @@ def j2_libration(params: TetherParams | None = None, S0: float | None = None, t_
             initial = (np.column_stack([Y, np.zeros(Y.shape[0])]), k)
         r = simulate(p, None if initial else S0, t_end=t_end, dt_out=dt_out, initial=initial)
         rows.append(libration_row(r, "J2" if j2 else "Kepler"))
-    return pd.DataFrame(rows)
+        runs["J2" if j2 else "Kepler"] = r
+    return (pd.DataFrame(rows), runs) if keep_runs else pd.DataFrame(rows)
