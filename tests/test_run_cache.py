@@ -13,19 +13,6 @@ P6 = tl.MAST_6.with_(tether="elastic", axial_stiffness=5e4, damping_ratio=0.02)
 KW = {"t_end": 30.0, "dt_out": 5.0}
 
 
-@pytest.fixture()
-def counted(monkeypatch):
-    calls = []
-    real = el.simulate
-
-    def simulate(*args, **kwargs):
-        calls.append(args)
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(el, "simulate", simulate)
-    return calls
-
-
 def test_off_without_the_variable(monkeypatch, counted):
     monkeypatch.delenv(run_cache.ENV, raising=False)
     assert run_cache.cache_dir() is None

@@ -17,19 +17,10 @@ P6 = tl.MAST_6.with_(tether="elastic", axial_stiffness=5e4, damping_ratio=0.02)
 KW = {"t_end": 30.0, "dt_out": 5.0}
 
 
-@pytest.fixture()
-def counted(monkeypatch):
-    calls = []
-    real = el.simulate
-
-    def simulate(*args, **kwargs):
-        calls.append(args)
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(el, "simulate", simulate)
+@pytest.fixture(autouse=True)
+def _plain_environment(monkeypatch):
     monkeypatch.delenv("TETHERLIB_RUN_CACHE", raising=False)
     monkeypatch.delenv(stored_runs.RECOMPUTE_ENV, raising=False)
-    return calls
 
 
 def test_off_without_the_variable(monkeypatch, counted, tmp_path):
