@@ -136,11 +136,12 @@ def test_the_longest_notebook_starts_first(folder, tmp_path):
     previous.write_text(json.dumps({"a_with_fig_dir.ipynb": 1.0, "b_png_param.ipynb": 30.0}))
     expected = reproduce.expected_seconds(paths, previous)
     assert [p.name for p in reproduce.longest_first(paths, expected)] == ["b_png_param.ipynb", "a_with_fig_dir.ipynb"]
-    # without an earlier run: the times the stored notebooks recorded (nb 12 is the slowest)
+    # without an earlier run: the times the stored notebooks recorded, the longest first
     real = reproduce.select(reproduce.NOTEBOOKS)
     order = reproduce.longest_first(real, reproduce.expected_seconds(real))
-    assert order[0].name == "12_slack_tether.ipynb"
-    assert reproduce.stored_seconds(real[0]) > 0.0
+    recorded = [reproduce.stored_seconds(p) for p in order]
+    assert recorded == sorted(recorded, reverse=True) and recorded[-1] > 0.0
+    assert len(set(recorded)) > len(recorded) // 2  # the stored notebooks do record their cells' times
 
 
 @pytest.mark.parametrize("jobs", ["0", "65"])
