@@ -21,9 +21,8 @@ from tetherlib.model.roundoff import ENV
 #: the relative perturbation of every run in a notebook under test
 ROUNDOFF = "1e-12"
 
-#: notebooks whose nbval check is marked ``slow`` (measured alone on two cores: nb 12, the elastic
-#: runs, 428 s of the ~670 s all notebooks take; nb 14's perturbed ensembles ~280 s and nb 16's
-#: drag runs ~110 s of `make test`'s 730 s, measured 2026-12-18 with ``--durations``)
+#: notebooks whose nbval check is marked ``slow`` (measured 2026-12-18: nb 12 187 s and nb 14 53 s with
+#: their stored runs, 428 s and ~280 s before; nb 16's drag runs ~110 s)
 SLOW_NOTEBOOKS = ("12_slack_tether.ipynb", "14_late_phase.ipynb", "16_orbit_and_drag.ipynb")
 
 
