@@ -68,8 +68,7 @@ def test_reference_table_matches_the_ode_and_the_node_regresses_at_the_secular_r
     a = a_osc.mean()
     e = np.sqrt(np.maximum(1.0 - h**2 / (p.mu * a_osc), 0.0)).mean()
     inc = np.arccos(H[:, 2] / h).mean()
-    n = math.sqrt(p.mu / a**3)
-    want = -1.5 * n * jo.J2_EARTH * (p.r_earth / (a * (1.0 - e * e))) ** 2 * math.cos(inc)
+    want = jo.secular_node_rate(p.mu, a, e, inc, p.r_earth)
     assert rate == pytest.approx(want, rel=3e-3), (rate, want)  # measured 1.0e-3
     assert math.degrees(rate) * DAY == pytest.approx(-5.0, abs=0.05)  # the ISS's ~5 deg/day
 

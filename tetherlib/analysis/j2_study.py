@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from ..model.j2_orbit import secular_node_rate
 from ..model.params import TetherParams
 from ..model.simulate import simulate
 from . import dumbbell3d as db
@@ -32,6 +33,14 @@ def nodal_regression(result) -> float:
     H = np.cross(fr[:, cj2.WS_R], fr[:, cj2.WS_V])
     node = np.unwrap(np.arctan2(H[:, 0], -H[:, 1]))
     return float(math.degrees(np.polyfit(result.t, node, 1)[0]) * DAY)
+
+
+def secular_regression(params: TetherParams) -> float:
+    """The node's textbook secular regression for the start's elements, deg/day
+    (``j2_orbit.secular_node_rate``; the mean elements of the day differ by O(J2): 0.5 % at 400 km)."""
+    rate = secular_node_rate(params.mu, params.semi_major_axis, params.eccentricity,
+                             math.radians(params.inclination), params.r_earth)
+    return math.degrees(rate) * DAY
 
 
 def libration_row(result, label: str) -> dict:

@@ -35,6 +35,13 @@ _B = np.ascontiguousarray(tab.B[:tab.N_STAGES])
 _C = np.ascontiguousarray(tab.C[:tab.N_STAGES])
 
 
+def secular_node_rate(mu: float, a: float, e: float, inclination: float, r_earth: float) -> float:
+    """The textbook secular regression of the node under J2, rad/s: -3/2 n J2 (R_E / p)^2 cos i,
+    n = sqrt(mu / a^3), p = a (1 - e^2); mu (m^3/s^2), a (m), inclination (rad), r_earth (m)."""
+    n = math.sqrt(mu / a**3)
+    return -1.5 * n * J2_EARTH * (r_earth / (a * (1.0 - e * e))) ** 2 * math.cos(inclination)
+
+
 def initial_state(params: TetherParams) -> tuple[np.ndarray, np.ndarray]:
     """ECI position (m) and velocity (m/s) of the reference point at t = 0 (module docstring)."""
     e, nu, inc = params.eccentricity, params.true_anomaly, math.radians(params.inclination)
