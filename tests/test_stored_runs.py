@@ -154,6 +154,8 @@ def test_an_ensemble_is_stored_only_when_recomputing_and_read_back_without_runs(
         assert np.array_equal(b[col], c[col], equal_nan=nan) and np.array_equal(a[col], c[col], equal_nan=nan)
     meta = json.loads(next(tmp_path.glob("*.json")).read_text())
     assert meta["kwargs"]["members"] == 2 and meta["S0"] == 650.0
+    with pytest.raises(ValueError, match="out=.* with stored=True"):
+        ens.ensemble(*args, **kw, out=tmp_path / "mine.jsonl")
     with pytest.raises(RuntimeError, match="members ran"):  # another perturbation: another name, not stored
         ens.ensemble(tl.MAST_6, 650.0, 2, 2e-6, t_end=200.0, max_workers=1, progress=False, stored=True)
     assert calls == [1]

@@ -241,6 +241,9 @@ def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, 
         raise ValueError(f"max_workers={max_workers!r} must be an integer >= 1")
     if executor is not None and executor != "serial" and not hasattr(executor, "submit"):
         raise ValueError(f"executor={executor!r} has no submit(); give an Executor, a dask Client, 'serial' or None")
+    if stored and out is not None:
+        raise ValueError(f"out={str(out)!r} with stored=True: a stored ensemble's file is the repository's "
+                         f"(tetherlib.analysis.stored_runs); give one of them")
     path = _stored_path(params, S0, members, perturb, kind, seed, t_end, dt_out, rtol, atol, max_steps) if stored else None
     if path is not None and not stored_runs.recomputing():
         if path.is_file():
