@@ -38,7 +38,7 @@ def test_declarations_are_complete():
         if p.kind == "choice":
             assert p.choices and (p.default is None or p.default in p.choices), p.name
         elif p.kind == "bool":
-            assert p.default is False and p.when is None and p.low is None and p.high is None, p.name
+            assert p.default is False and p.low is None and p.high is None, p.name
         else:
             assert p.low is not None and p.high is not None, p.name
             if p.default is not None:
@@ -124,7 +124,7 @@ def test_out_of_range_values_name_the_field_value_and_range(p):
         pytest.skip("bounded by another field: a rule of TetherParams")
     if p.kind == "bool":  # no range: anything but True and False (and 0, 1) is refused
         with pytest.raises(ValueError, match=f"{p.name}=2 must be True or False"):
-            TetherParams(**{p.name: 2})
+            TetherParams(**{**_making_it_apply(p.when), p.name: 2})
         return
     kw = _making_it_apply(p.when)
     beyond = p.high * 2 + 1 if p.high > 0 else p.high + 1

@@ -5,6 +5,11 @@ diameter), the exact altitude |R + rho| - r_earth, the atmosphere model's own de
 kernel's fit of it), the air's velocity from omega x r with numpy, and the cross-flow principle
 for every string. The kernel's drag is its applied acceleration with the air minus the same
 without it (both on one eccentric orbit, so that both go through the same frame code).
+
+With the air turning with the Earth the oracle works in the Earth-centred inertial frame: each
+body's inertial position and velocity from the frame (the Keplerian orbit's plane turned by the
+inclination about its node, or the J2 reference orbit's frame from its table), the air's velocity
+OMEGA_EARTH z x P there, the forces turned back into the frame's axes.
 """
 import math
 
@@ -13,7 +18,9 @@ import pytest
 
 import tetherlib as tl
 from tetherlib.core import environment as env
+from tetherlib.core import j2 as cj2
 from tetherlib.model import atmosphere
+from tetherlib.model.declare import OMEGA_EARTH
 from tetherlib.model.system import build_system, orbit_elements
 
 
@@ -124,3 +131,88 @@ def test_density_series_holds_on_a_long_tether_at_low_altitude():
     F = (a - bare) * sy.m[:, None]
     rel = np.abs(F - F_ref).max(axis=1) / np.abs(F_ref).max(axis=1)
     assert rel.max() < 2.0 * atmosphere.fit_band(p).max_error + 1e-6, rel
+
+
+def _frame_eci(p, sy, t):
+    """The frame at t in the inertial frame: origin R, V (3,), axes C (3, 3: columns X, Y, Z), omega
+    in the frame's axes."""
+    if p.j2:
+        fr = np.zeros((1, cj2.WS_ROWS, 3))
+        cj2.frames(np.array([t]), sy.j2_tab, sy.j2_par, p.mu, fr)
+        f = fr[0]
+        C = np.column_stack([f[cj2.WS_X], f[cj2.WS_Y], f[cj2.WS_Z]])
+        return f[cj2.WS_R].copy(), f[cj2.WS_V].copy(), C, f[cj2.WS_W].copy()
+    r, rdot, w, _, nu = env.reference_state(t, orbit_elements(p), p.mu)
+    i = math.radians(p.inclination)
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(i), -math.sin(i)], [0.0, math.sin(i), math.cos(i)]])
+    Rz = np.array([[math.cos(nu), -math.sin(nu), 0.0], [math.sin(nu), math.cos(nu), 0.0], [0.0, 0.0, 1.0]])
+    C = Rx @ Rz
+    return r * C[:, 0], C @ np.array([rdot, r * w, 0.0]), C, np.array([0.0, 0.0, w])
+
+
+def _oracle_eci(p, sy, pos, vel, t, density):
+    """Drag forces (N, in the frame's axes) on every body and their inertial power (W), the air
+    turning with the Earth (or at rest: ``p.corotation`` False)."""
+    R, V, C, w = _frame_eci(p, sy, t)
+    D = pos.shape[1]
+    rho, v = np.zeros((pos.shape[0], 3)), np.zeros((pos.shape[0], 3))
+    rho[:, :D], v[:, :D] = pos, vel
+    P = R + rho @ C.T
+    Vb = V + (np.cross(w, rho) + v) @ C.T
+    wind = np.cross([0.0, 0.0, OMEGA_EARTH if p.corotation else 0.0], P)
+    u = Vb - wind
+    h = np.linalg.norm(P, axis=1) - p.r_earth
+    d = p.drag
+    cd = d["drag_coefficient"]
+    N = p.n_particles
+    F = np.zeros_like(P)
+    for i, area in ((0, d["area_mother"]), (N - 1, d["area_sub"]), (N, d["area_crawler"])):
+        F[i] = -0.5 * density(h[i]) * cd * area * np.linalg.norm(u[i]) * u[i]
+    power = float(np.dot(F[N], Vb[N])) + sum(float(np.dot(F[i], Vb[i])) for i in (0, N - 1))
+    for j in range(1, N):
+        s = P[j] - P[j - 1]
+        e = s / np.linalg.norm(s)
+        um = 0.5 * (u[j] + u[j - 1])
+        un = um - np.dot(um, e) * e
+        hm = np.linalg.norm(0.5 * (P[j] + P[j - 1])) - p.r_earth
+        f = -0.5 * density(hm) * cd * d["tether_diameter"] * np.linalg.norm(s) * np.linalg.norm(un) * un
+        F[j - 1] += 0.5 * f
+        F[j] += 0.5 * f
+        power += float(np.dot(f, 0.5 * (Vb[j] + Vb[j - 1])))  # at the mid-point's inertial velocity
+    return (F @ C)[:, :D], power
+
+
+ROTATING = {
+    "equator, e = 0.01": dict(eccentricity=0.01, corotation=True),
+    "51.6 deg, e = 0.01": dict(eccentricity=0.01, inclination=51.6, corotation=True),
+    "97 deg, circular": dict(inclination=97.0, corotation=True),
+    "51.6 deg, at rest": dict(inclination=51.6),
+    "J2 at 51.6 deg": dict(inclination=51.6, j2=True, corotation=True),
+    "J2 at 51.6 deg, at rest": dict(inclination=51.6, j2=True),
+}
+
+
+@pytest.mark.parametrize("case", list(ROTATING))
+def test_drag_in_air_turning_with_the_earth_is_its_definition(case):
+    """Every frame the drag runs in (Keplerian, inclined, J2) against the inertial-frame oracle, with
+    the air turning with the Earth and at rest."""
+    changes = ROTATING[case]
+    # exact gravity: the kernel's power is then the inertial one, the oracle's
+    p_bare = tl.MAST.with_(n_particles=21, gravity="exact", **{k: v for k, v in changes.items() if k != "corotation"})
+    p = p_bare.with_(area_crawler=0.01, atmosphere="constant", air_density=3e-12, **changes)
+    D = 3
+    pos, vel = _state(p, D, seed=11)
+    t = 1234.0
+    sy = build_system(p, dims=D, t_end=2000.0)
+    F_ref, pw_ref = _oracle_eci(p, sy, pos, vel, t, lambda h: 3e-12)
+    bare = build_system(p_bare, dims=D, t_end=2000.0)
+    a_air, a_bare = np.zeros_like(pos), np.zeros_like(pos)
+    env.applied(t, pos, vel, sy, a_air)
+    env.applied(t, pos, vel, bare, a_bare)
+    F, pw = (a_air - a_bare) * sy.m[:, None], float(sy.env_pw[0])
+    scale = np.abs(F_ref).max()
+    assert np.abs(F - F_ref).max() < 1e-9 * scale, np.abs(F - F_ref).max() / scale
+    assert pw == pytest.approx(pw_ref, rel=1e-9)
+    if p.corotation and p.inclination > 0.0:
+        # the cross-track wind: out of the plane, a force of the order of OMEGA r sin i / v of the drag
+        assert np.abs(F[:, 2]).max() > 0.01 * scale

@@ -145,7 +145,7 @@ def test_dumbbell_against_an_inertial_frame_oracle():
     (dict(inclination=180.5), "inclination"),
     (dict(inclination=-1.0), "inclination"),
     (dict(j2=True, gravity="linear"), "gravity"),
-    (dict(j2=True, atmosphere="exponential"), "atmosphere"),
+    (dict(j2=True, corotation=True), "corotation"),  # the air's rotation needs an atmosphere
     (dict(j2=True, drive_speed=0.1), "drive"),
     (dict(j2="yes"), "j2"),
 ])

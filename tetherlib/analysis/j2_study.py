@@ -17,6 +17,7 @@ from ..model.j2_orbit import secular_node_rate
 from ..model.params import TetherParams
 from ..model.simulate import simulate
 from . import dumbbell3d as db
+from .drag_tilt import density_at
 
 #: the ISS-like orbit: altitude (m), inclination (deg)
 ISS = {"altitude": 400e3, "inclination": 51.6}
@@ -101,3 +102,103 @@ def j2_libration(params: TetherParams | None = None, S0: float | None = None, t_
         rows.append(libration_row(r, "J2" if j2 else "Kepler"))
         runs["J2" if j2 else "Kepler"] = r
     return (pd.DataFrame(rows), runs) if keep_runs else pd.DataFrame(rows)
+
+
+def own_orbit_angles(result) -> tuple[np.ndarray, np.ndarray]:
+    """Pitch and roll (rad) of the chord from the subsatellite to the mother in the centre of
+    mass's own orbital frame (X along its radius, Z along its r x v), from the inertial states.
+
+    Under drag the system leaves the drag-free reference orbit that carries the frame (hundreds
+    of kilometres along the track in a day): angles from the frame's axes would then be those of
+    its curvature, not the tether's libration."""
+    pos, vel = result.inertial()
+    m = result.masses
+    cr = np.einsum("nic,i->nc", pos, m) / m.sum()
+    cv = np.einsum("nic,i->nc", vel, m) / m.sum()
+    ex = cr / np.linalg.norm(cr, axis=-1, keepdims=True)
+    h = np.cross(cr, cv)
+    ez = h / np.linalg.norm(h, axis=-1, keepdims=True)
+    ey = np.cross(ez, ex)
+    N = result.params.n_particles
+    d = pos[:, 0] - pos[:, N - 1]
+    local = np.stack([np.sum(d * e, axis=-1) for e in (ex, ey, ez)], axis=-1)
+    return db.angles_from_positions(local, np.zeros_like(local))
+
+
+def _com_elements(result) -> tuple[np.ndarray, np.ndarray]:
+    """Osculating semi-major axis (m) and inclination (rad) of the centre of mass's orbit."""
+    from . import orbit_closed_forms as ocf
+    pos, vel = result.inertial()
+    m = result.masses
+    cr = np.einsum("nic,i->nc", pos, m) / m.sum()
+    cv = np.einsum("nic,i->nc", vel, m) / m.sum()
+    return ocf.osculating_semi_major_axis(cr, cv, result.params.mu), ocf.osculating_inclination(cr, cv)
+
+
+def wind_libration(params: TetherParams | None = None, orbits: int = 15, keep_runs: bool = False):
+    """Drag on an inclined orbit with the air at rest and turning with the Earth, without and with
+    J2: a table of one row per case (``docs/model.md`` 16.7).
+
+    Parameters
+    ----------
+    params : TetherParams or None
+        The tether with its air (default: MAST's, N = 21 rigid, no crawler, on the ISS-like orbit,
+        exact gravity, MSIS air at its default solar activity); ``j2`` and ``corotation`` are set
+        in turn. Started straight along the local vertical (in three columns).
+    orbits : int
+        Length of the runs in whole periods of the reference orbit (15: 0.96 day at 400 km), so
+        that the elements' periodic parts cancel between the first and the last sample; samples
+        64 per period.
+    keep_runs : bool
+        Also return the runs: (table, {case: result}).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``case``, ``j2``, ``corotation``, ``t_end_s``, ``pitch_amplitude_deg`` and
+        ``roll_amplitude_deg`` (the chord's, in the centre of mass's own orbital frame:
+        :func:`own_orbit_angles`), ``decay_m`` and ``inclination_change_deg`` (first to last
+        sample, of the centre of mass's osculating orbit; with J2 they carry its short-period terms,
+        ~6 km and ~0.02 deg at 51.6 deg, and are no secular rates), ``gauss_inclination_change_deg``
+        (Kepler rows: ``decay_m`` times the ratio di/da of Gauss's equations,
+        ``orbit_closed_forms.corotating_rates``, which depends on neither the density nor the
+        ballistic coefficient; NaN with J2), ``mean_density`` (kg/m^3, the air's at the centre of
+        mass, averaged over the samples: the decays of two rows compare at equal density),
+        ``drag_work_J``, ``energy_drift`` (of M n^2 L^2, the
+        drag's work booked), ``steps``, ``wall_s``.
+    """
+    from . import orbit_closed_forms as ocf
+    from ..model.initial import straight_state
+    if params is None:
+        from .. import MAST
+        params = MAST.with_(n_particles=21, gravity="exact", atmosphere="msis", **ISS)
+    T = 2.0 * math.pi / params.mean_motion
+    rows, runs = [], {}
+    for j2 in (False, True):
+        for rot in (False, True):
+            p = params.with_(j2=j2, corotation=rot)
+            label = ("J2, " if j2 else "Kepler, ") + ("air turning" if rot else "air at rest")
+            Y = straight_state(p, None)
+            initial = (Y, 0) if Y.shape[1] == 3 else (np.column_stack([Y, np.zeros(Y.shape[0])]), 0)
+            r = simulate(p, None, initial=initial, t_end=orbits * T, dt_out=T / 64.0)
+            pitch, roll = own_orbit_angles(r)
+            a, inc = _com_elements(r)
+            pos, _ = r.inertial()
+            m = r.masses
+            h = np.linalg.norm(np.einsum("nic,i->nc", pos, m) / m.sum(), axis=-1) - p.r_earth
+            density = float(np.mean(density_at(p, h)))
+            decay = float(a[-1] - a[0])
+            gauss = np.nan
+            if not j2:
+                da, di = ocf.corotating_rates(p, 1.0, 1.0) if rot else (1.0, 0.0)
+                gauss = math.degrees(decay * di / da)
+            rows.append({"case": label, "j2": j2, "corotation": rot, "t_end_s": float(r.t[-1]),
+                         "pitch_amplitude_deg": float(np.degrees(np.max(np.abs(pitch)))),
+                         "roll_amplitude_deg": float(np.degrees(np.max(np.abs(roll)))),
+                         "decay_m": decay, "inclination_change_deg": float(np.degrees(inc[-1] - inc[0])),
+                         "gauss_inclination_change_deg": gauss, "mean_density": density,
+                         "drag_work_J": float(r.drag_work[-1]), "energy_drift": float(r.energy_drift),
+                         "steps": int(r.stats.get("steps", 0)), "wall_s": float(r.stats.get("wall_time", np.nan))})
+            runs[label] = r
+    table = pd.DataFrame(rows)
+    return (table, runs) if keep_runs else table

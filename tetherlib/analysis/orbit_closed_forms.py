@@ -27,6 +27,8 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..model.declare import OMEGA_EARTH
+
 
 def eccentric_pitch_rhs(nu: float, y: np.ndarray, e: float) -> list:
     """(theta', theta'') in the true anomaly of the classical equation (module docstring)."""
@@ -60,6 +62,37 @@ def decay_rate(params, density: float, cda_over_m: float) -> float:
     """da/dt (m/s) of a circular orbit of radius ``params.orbit_radius`` in air of ``density``
     (kg/m^3) for a ballistic coefficient C_d A / m = ``cda_over_m`` (m^2/kg)."""
     return -density * cda_over_m * math.sqrt(params.mu * params.orbit_radius)
+
+
+def corotating_rates(params, density: float, cda_over_m: float, points: int = 512) -> tuple[float, float]:
+    """Orbit-averaged da/dt (m/s) and di/dt (rad/s) of a point mass on a circular orbit of radius
+    ``params.orbit_radius`` and inclination ``params.inclination`` in air of ``density`` (kg/m^3)
+    turning with the Earth (``declare.OMEGA_EARTH``), ballistic coefficient C_d A / m =
+    ``cda_over_m`` (m^2/kg), to first order in the drag.
+
+    Gauss's equations for a circular orbit: da/dt = 2 a_T / n, di/dt = cos u a_N / (n a), the drag
+    a = -rho B |w| w / 2 of the velocity relative to the air w = (0, v - OMEGA r cos i,
+    OMEGA r sin i cos u) in the radial, along-track and normal axes at the argument of latitude u,
+    averaged over u (the trapezoidal rule of a smooth periodic function: exact to round-off with
+    ``points`` nodes). Without the rotation the first is :func:`decay_rate`.
+    """
+    a = params.orbit_radius
+    v = math.sqrt(params.mu / a)
+    n = v / a
+    inc = math.radians(params.inclination)
+    u = 2.0 * math.pi * np.arange(points) / points
+    wt = v - OMEGA_EARTH * a * math.cos(inc)
+    wn = OMEGA_EARTH * a * math.sin(inc) * np.cos(u)
+    speed = np.sqrt(wt * wt + wn * wn)
+    k = -0.5 * density * cda_over_m * speed
+    return float(np.mean(2.0 * k * wt / n)), float(np.mean(np.cos(u) * k * wn / (n * a)))
+
+
+def osculating_inclination(pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
+    """Inclination (rad) of the osculating orbit of inertial positions and velocities (..., 3):
+    the angle of r x v from the z axis."""
+    h = np.cross(pos, vel)
+    return np.arccos(h[..., 2] / np.linalg.norm(h, axis=-1))
 
 
 def osculating_semi_major_axis(pos: np.ndarray, vel: np.ndarray, mu: float) -> np.ndarray:

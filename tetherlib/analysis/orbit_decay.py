@@ -24,8 +24,8 @@ def com_semi_major_axis(result: SimulationResult) -> np.ndarray:
     inertial position and velocity (``orbit_closed_forms.osculating_semi_major_axis``)."""
     pos, vel = result.inertial()
     m = result.masses
-    cm_r = np.einsum("nic,i->nc", pos[..., :2], m) / m.sum()
-    cm_v = np.einsum("nic,i->nc", vel[..., :2], m) / m.sum()
+    cm_r = np.einsum("nic,i->nc", pos, m) / m.sum()
+    cm_v = np.einsum("nic,i->nc", vel, m) / m.sum()
     return ocf.osculating_semi_major_axis(cm_r, cm_v, result.params.mu)
 
 

@@ -8,7 +8,8 @@ nothing here runs. Otherwise :func:`applied` replaces it (``docs/model.md`` 16):
   nu'^2 (X, Y) + nu'' (Y, -X) + 2 nu' (v_Y, -v_X), and gravity is taken about r(t) (exact: the
   cancellation-free difference of ``gravity.exact_difference3``; linear: mu / r^3 (2X, -Y, -Z));
 - drag on every body with a frontal area, -rho C_d A |u| u / 2, u its velocity relative to the
-  air (at rest in the inertial frame), rho from the run's fit of log density against
+  air (at rest in the inertial frame, or turning with the Earth: :func:`air_frame`, ``docs/model.md``
+  16.7; in the J2 frame :func:`_drag_j2`), rho from the run's fit of log density against
   altitude; the strings' share by the cross-flow principle, -rho C_d d l |u_n| u_n / 2 with
   u_n the component of the string's mid-point velocity normal to it, half on each of its two
   particles.
@@ -36,9 +37,10 @@ ORB_A, ORB_E, ORB_NK, ORB_M0 = 0, 1, 2, 3
 #: slots of ``System.air``: centre and half-width of the altitude band of the density's fit (m),
 #: the central body's radius (m), the strings' drag per unit length and density, C_d d / 2 (m),
 #: the altitude offset from the reference orbit up to which the density's series holds (m,
-#: ``tetherlib.model.system.series_reach``; beyond it the band's series itself)
-AIR_HC, AIR_HW, AIR_RE, AIR_STRING, AIR_REACH = 0, 1, 2, 3, 4
-AIR_SLOTS = 5
+#: ``tetherlib.model.system.series_reach``; beyond it the band's series itself), the air's rotation
+#: rate (rad/s, 0: at rest in the inertial frame) and the sine and cosine of the orbit's inclination
+AIR_HC, AIR_HW, AIR_RE, AIR_STRING, AIR_REACH, AIR_WE, AIR_SI, AIR_CI = 0, 1, 2, 3, 4, 5, 6, 7
+AIR_SLOTS = 8
 #: rows of ``System.air_ws``: positions, velocities (6), the strings' forces, powers, offsets, densities (6)
 AIR_WS_ROWS = 12
 
@@ -151,9 +153,32 @@ def _offset(X, s, inv2r, invr):
 
 
 @njit(cache=True)
-def _air_velocity(X, Y, vx, vy, r, rdot, w):
-    # inertial velocity in the rotating axes: the reference orbit's (r', r nu'), v, nu' z x rho
-    return rdot + vx - w * Y, r * w + vy + w * X
+def _air_velocity(X, Y, Z, vx, vy, vz, fr):
+    # velocity relative to the air in the rotating axes: U0 + v + Om x rho (``air_frame``)
+    return (fr[0] + vx + (fr[4] * Z - fr[5] * Y), fr[1] + vy + (fr[5] * X - fr[3] * Z),
+            fr[2] + vz + (fr[3] * Y - fr[4] * X))
+
+
+@njit(cache=True)
+def _air_power(X, Y, Z, fx, fy, fz, r, fr):
+    # F . (A x P), P = (r + X, Y, Z): the work rate of the force F on the air's motion there
+    Px = r + X
+    return (fx * (fr[7] * Z - fr[8] * Y) + fy * (fr[8] * Px - fr[6] * Z)
+            + fz * (fr[6] * Y - fr[7] * Px))
+
+
+@njit(cache=True)
+def air_frame(r, rdot, vt, wx, wz, ax, ay, az, fr):
+    """The air seen from the rotating axes, into ``fr`` (9,): a body's velocity relative to the air
+    is U0 + v + Om x rho with U0 = fr[0:3] (m/s) and Om = fr[3:6] (rad/s); A = fr[6:9] (rad/s)
+    the air's angular velocity (its velocity at P = R + rho is A x P).
+
+    The frame's origin moves at (r', vt, 0) (vt = r nu' = h / r) and turns at omega = (wx, 0, wz);
+    with the air's A: U0 = (r', vt, 0) - A x (r, 0, 0) = (r', vt - A_z r, A_y r), Om = omega - A.
+    A = 0 gives today's terms exactly (multiplications by 0 add exact zeros)."""
+    fr[0], fr[1], fr[2] = rdot, vt - az * r, ay * r
+    fr[3], fr[4], fr[5] = wx - ax, -ay, wz - az
+    fr[6], fr[7], fr[8] = ax, ay, az
 
 
 @njit(cache=True)
@@ -170,10 +195,10 @@ def applied_accel(t, pos, vel, sys, out):
 def applied(t, pos, vel, sys, out):
     """Accelerations (M, D) of gravity, the eccentric frame's inertial terms and drag, m/s^2;
     the powers the balance books into ``sys.env_pw`` (module docstring)."""
-    if sys.env & ENV_J2:  # no drag with J2 (refused), nothing to book
+    if sys.env & ENV_J2:
         j2.applied(t, pos, vel, sys, out)
-        sys.env_pw[0] = 0.0
         sys.env_pw[1] = 0.0
+        sys.env_pw[0] = _drag_j2(pos, vel, sys, out) if sys.env & ENV_AIR else 0.0
         return
     M = pos.shape[0]
     three = pos.shape[1] == 3
@@ -203,7 +228,37 @@ def applied(t, pos, vel, sys, out):
         if three:
             out[i, 2] = gz
     sys.env_pw[1] = p_frame
-    sys.env_pw[0] = _drag(pos, vel, sys, out, r, rdot, w, exact) if sys.env & ENV_AIR else 0.0
+    if sys.env & ENV_AIR:
+        # the air's rotation: the pole in the frame's axes at the argument of latitude nu (the
+        # perigee at the ascending node, ``docs/model.md`` 16.7)
+        air = sys.air
+        we = air[AIR_WE]
+        ax, ay, az = 0.0, 0.0, 0.0
+        if we != 0.0:
+            nu = reference_state(t, sys.orbit, mu)[4]
+            ax, ay, az = we * air[AIR_SI] * math.sin(nu), we * air[AIR_SI] * math.cos(nu), we * air[AIR_CI]
+        fr = sys.air_fr
+        air_frame(r, rdot, r * w, 0.0, w, ax, ay, az, fr)
+        sys.env_pw[0] = _drag(pos, vel, sys, out, r, fr, exact)
+    else:
+        sys.env_pw[0] = 0.0
+
+
+@njit(cache=True)
+def _drag_j2(pos, vel, sys, out):
+    """Drag in the J2 frame (``tetherlib.core.j2``, whose ``frame`` filled ``sys.j2_ws`` for this t):
+    the origin's velocity (r', h / r, 0), omega = (wx, 0, wz), the pole's components along the axes
+    the inertial z ones of X, Y, Z; the altitude above the sphere of radius r_earth. The power is
+    the inertial one (gravity is exact with J2)."""
+    ws = sys.j2_ws
+    R, V = ws[j2.WS_R], ws[j2.WS_V]
+    r, h = ws[j2.WS_RH, 0], ws[j2.WS_RH, 1]
+    rdot = (R[0] * V[0] + R[1] * V[1] + R[2] * V[2]) / r
+    we = sys.air[AIR_WE]
+    fr = sys.air_fr
+    air_frame(r, rdot, h / r, ws[j2.WS_W, 0], ws[j2.WS_W, 2], we * ws[j2.WS_X, 2], we * ws[j2.WS_Y, 2],
+              we * ws[j2.WS_Z, 2], fr)
+    return _drag(pos, vel, sys, out, r, fr, True)
 
 
 @njit(cache=True)
@@ -235,8 +290,9 @@ def density_near(h_ref, dh, air, coef):
 
 
 @njit(cache=True)
-def _drag(pos, vel, sys, out, r, rdot, w, exact):
-    """Add the drag accelerations to ``out``; returns the drag's power (module docstring), W."""
+def _drag(pos, vel, sys, out, r, fr, exact):
+    """Add the drag accelerations to ``out``; returns the drag's power (module docstring), W.
+    ``r`` (m) the reference orbit's radius, ``fr`` the air in the rotating axes (:func:`air_frame`)."""
     M = pos.shape[0]
     N = M - 1
     three = pos.shape[1] == 3
@@ -254,8 +310,7 @@ def _drag(pos, vel, sys, out, r, rdot, w, exact):
             continue
         X, Y = pos[i, 0], pos[i, 1]
         Z = pos[i, 2] if three else 0.0
-        ux, uy = _air_velocity(X, Y, vel[i, 0], vel[i, 1], r, rdot, w)
-        uz = vel[i, 2] if three else 0.0
+        ux, uy, uz = _air_velocity(X, Y, Z, vel[i, 0], vel[i, 1], vel[i, 2] if three else 0.0, fr)
         rho = _rho(h_ref, _offset(X, Y * Y + Z * Z, inv2r, invr), rho0, b1, b2, b3, b4, b5, b6, air, coef)
         c = -cda[i] * rho * math.sqrt(ux * ux + uy * uy + uz * uz)
         b = J if (i == N and J >= 0) else i  # a captured crawler's drag acts on its joint's body
@@ -263,8 +318,8 @@ def _drag(pos, vel, sys, out, r, rdot, w, exact):
         out[b, 1] += c * uy * minv[b]
         if three:
             out[b, 2] += c * uz * minv[b]
-        if exact:
-            power += c * (ux * ux + uy * uy + uz * uz)
+        if exact:  # inertial: at the body's inertial velocity u + A x P
+            power += c * (ux * ux + uy * uy + uz * uz) + _air_power(X, Y, Z, c * ux, c * uy, c * uz, r, fr)
         else:
             power += c * (ux * vel[i, 0] + uy * vel[i, 1] + uz * (vel[i, 2] if three else 0.0))
     cs = air[AIR_STRING]
@@ -276,7 +331,7 @@ def _drag(pos, vel, sys, out, r, rdot, w, exact):
         px[i], py[i], vx[i], vy[i] = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
         pz[i] = pos[i, 2] if three else 0.0  # a planar array: Z = 0 adds exact zeros
         vz[i] = vel[i, 2] if three else 0.0
-    _strings(ws, N, cs, r, rdot, w, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact)
+    _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact)
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     reach = air[AIR_REACH]
     fx[0], fy[0], fz[0], fx[N], fy[N], fz[N] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -301,7 +356,7 @@ def _drag(pos, vel, sys, out, r, rdot, w, exact):
 
 
 @njit(cache=True, error_model="numpy")
-def _strings(ws, N, cs, r, rdot, w, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact):
+def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact):
     """The cross-flow drag of strings 1..N-1 from the contiguous rows of ``ws`` (positions and
     velocities 0-5) into its rows 6-11: the force (N, normal to the string), its power (W:
     inertial with exact gravity, rotating-frame with linear), the mid-point's altitude offset (m)
@@ -310,7 +365,7 @@ def _strings(ws, N, cs, r, rdot, w, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, e
     the scalar loop)."""
     px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
-    rw = r * w
+    u0x, u0y, u0z, ox, oy, oz, ax, ay, az = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
     for j in range(1, N):
         dx = px[j] - px[j - 1]
         dy = py[j] - py[j - 1]
@@ -321,7 +376,8 @@ def _strings(ws, N, cs, r, rdot, w, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, e
         vmx = 0.5 * (vx[j] + vx[j - 1])
         vmy = 0.5 * (vy[j] + vy[j - 1])
         vmz = 0.5 * (vz[j] + vz[j - 1])
-        ux, uy, uz = rdot + vmx - w * Y, rw + vmy + w * X, vmz  # ``_air_velocity``
+        # ``_air_velocity``
+        ux, uy, uz = u0x + vmx + (oy * Z - oz * Y), u0y + vmy + (oz * X - ox * Z), u0z + vmz + (ox * Y - oy * X)
         l2 = dx * dx + dy * dy + dz * dz
         ud = ux * dx + uy * dy + uz * dz
         # l |u_n| = sqrt(l^2 |u|^2 - (u . d)^2): one square root for the length and the speed
@@ -332,4 +388,6 @@ def _strings(ws, N, cs, r, rdot, w, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, e
         c = -cs * lun * rj
         f1, f2, f3 = c * (ux - g * dx), c * (uy - g * dy), c * (uz - g * dz)
         fx[j], fy[j], fz[j], dh[j], rho[j] = f1, f2, f3, h, rj
-        pw[j] = (f1 * ux + f2 * uy + f3 * uz) if exact else (f1 * vmx + f2 * vmy + f3 * vmz)
+        Px = r + X  # the work at the mid-point's inertial velocity u + A x P (``_air_power``)
+        pa = f1 * (ay * Z - az * Y) + f2 * (az * Px - ax * Z) + f3 * (ax * Y - ay * Px)
+        pw[j] = (f1 * ux + f2 * uy + f3 * uz + pa) if exact else (f1 * vmx + f2 * vmy + f3 * vmz)

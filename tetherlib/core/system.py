@@ -110,10 +110,12 @@ class System(NamedTuple):
     orbit : ndarray (4,)
         The reference Keplerian orbit: semi-major axis (m), eccentricity, mean motion (rad/s),
         mean anomaly at t = 0 (rad).
-    air : ndarray (5,)
+    air : ndarray (8,)
         The centre and half-width of the altitude band of the density's fit (m), the central
-        body's radius (m), C_d d / 2 of the strings (m), and the altitude offset within which the
-        density's series holds (m) (``tetherlib.core.environment``'s ``AIR_*`` slots).
+        body's radius (m), C_d d / 2 of the strings (m), the altitude offset within which the
+        density's series holds (m), the air's rotation rate (rad/s, 0: at rest in the inertial
+        frame) and the sine and cosine of the inclination (``tetherlib.core.environment``'s
+        ``AIR_*`` slots).
     air_rho : ndarray (K,)
         Chebyshev coefficients of the natural log of the air density (kg/m^3) on that band.
     cda : ndarray (M,)
@@ -123,6 +125,8 @@ class System(NamedTuple):
     air_ws : ndarray (AIR_WS_ROWS, N + 1)
         Scratch rows of the strings' drag (``tetherlib.core.environment``): contiguous copies of
         the positions and velocities and the strings' forces, so that its loop runs in SIMD lanes.
+    air_fr : ndarray (9,)
+        The air seen from the rotating axes at the last evaluation (``environment.air_frame``).
     j2_tab : ndarray (K, 3, 9)
         With ``ENV_J2``: the J2 reference orbit's septic Hermite coefficients per interval, m
         (``tetherlib.core.j2``; one zero interval otherwise).
@@ -159,6 +163,7 @@ class System(NamedTuple):
     cda: np.ndarray
     env_pw: np.ndarray
     air_ws: np.ndarray
+    air_fr: np.ndarray
     j2_tab: np.ndarray
     j2_par: np.ndarray
     j2_ws: np.ndarray

@@ -241,11 +241,16 @@ class AirBand(NamedTuple):
     max_error: float
 
 
-def band(params) -> tuple[float, float]:
+def band(params, radii: tuple[float, float] | None = None) -> tuple[float, float]:
     """(lowest, highest) altitude, m, of the run's band: the tether's extent over the reference
-    orbit from perigee to apogee, ``MARGIN`` beyond it, within the table."""
-    low = params.altitude - params.length - MARGIN
-    high = params.semi_major_axis * (1.0 + params.eccentricity) - params.r_earth + params.length + MARGIN
+    orbit from perigee to apogee (or over ``radii``, the reference orbit's least and greatest radius
+    in m, given: the J2 orbit's), ``MARGIN`` beyond it, within the table."""
+    if radii is None:
+        lo_ref, hi_ref = params.altitude, params.semi_major_axis * (1.0 + params.eccentricity) - params.r_earth
+    else:
+        lo_ref, hi_ref = radii[0] - params.r_earth, radii[1] - params.r_earth
+    low = lo_ref - params.length - MARGIN
+    high = hi_ref + params.length + MARGIN
     return max(low, H_MIN), min(high, H_MAX)
 
 
@@ -265,11 +270,11 @@ def log_density(params, h) -> np.ndarray:
     raise ValueError(f"atmosphere={model!r} has no density; choose 'constant', 'exponential' or 'msis'")
 
 
-def fit_band(params) -> AirBand:
-    """:func:`log_density` on :func:`band` as a Chebyshev series of the lowest degree
-    (<= ``MAX_DEGREE``) within ``FIT_TOL``. A model with kinks (the exponential one's band
+def fit_band(params, radii: tuple[float, float] | None = None) -> AirBand:
+    """:func:`log_density` on :func:`band` (``radii`` as there) as a Chebyshev series of the lowest
+    degree (<= ``MAX_DEGREE``) within ``FIT_TOL``. A model with kinks (the exponential one's band
     edges) keeps the best fit and says its error in ``max_error`` (4e-4 at 400 km)."""
-    lo, hi = band(params)
+    lo, hi = band(params, radii)
     c, w = 0.5 * (lo + hi), 0.5 * (hi - lo)
     x = np.cos(np.pi * (np.arange(801) + 0.5) / 801)  # Chebyshev points: no Runge wiggles
     y = log_density(params, c + w * x)

@@ -23,6 +23,7 @@ from . import options as opt
 
 MU_EARTH = 3.986004418e14  #: Earth's gravitational parameter, m^3/s^2
 R_EARTH = 6378137.0  #: Earth's equatorial radius, m
+OMEGA_EARTH = 7.292115e-5  #: Earth's rotation rate (WGS 84), rad/s: the air's with ``corotation``
 MAX_PARTICLES = 1_000_000  #: largest n_particles
 
 #: the groups of parameters, in the order the docs and the command lines show them
@@ -213,11 +214,12 @@ PARAMS: tuple[Param, ...] = (
        "else altitude is the perigee's", "", 0.0, 0.0, 1.0, high_open=True),
     _p("true_anomaly", "orbit", "true anomaly of the reference orbit at t = 0; 0: the run starts at perigee",
        "rad", 0.0, -2 * math.pi, 2 * math.pi, when=ECCENTRIC),
-    _p("inclination", "orbit", "inclination of the reference orbit to the equator: it matters with j2 only, a "
-       "Kepler orbit's dynamics not depending on it", "deg", 0.0, 0.0, 180.0),
+    _p("inclination", "orbit", "inclination of the reference orbit to the equator, its ascending node on the "
+       "inertial x axis and its perigee there: it matters with j2 and with the air's corotation only, a Kepler "
+       "orbit's gravity not depending on it", "deg", 0.0, 0.0, 180.0),
     _p("j2", "orbit", "the Earth's oblateness J2 on every body, in the frame of a J2 reference orbit that starts "
-       "at its ascending node: a 3D run, with gravity='exact', no atmosphere and no drive", "", False, kind="bool"),
-    _p("atmosphere", "atmosphere", "air drag model, the air at rest in the inertial frame", "",
+       "at its ascending node: a 3D run, with gravity='exact' and no drive", "", False, kind="bool"),
+    _p("atmosphere", "atmosphere", "air drag model, the air at rest in the inertial frame unless corotation", "",
        opt.default("atmosphere"), **_CHOICE),
     _p("air_density", "atmosphere", "the air density everywhere", "kg/m^3", None, 0.0, 10.0, when=CONSTANT,
        needed=True),
@@ -235,6 +237,10 @@ PARAMS: tuple[Param, ...] = (
     *(_p(f"area_{body}", "atmosphere", f"frontal area of the {what}", "m^2", None, 0.0, 100.0, when=AIR,
          unset=opt.BODY_AREA, unset_from="options.BODY_AREA")
       for body, what in (("mother", "mother"), ("sub", "subsatellite"), ("crawler", "crawler"))),
+    _p("corotation", "atmosphere", "the air turns with the Earth (OMEGA_EARTH about its pole): a head wind of "
+       "OMEGA_EARTH r cos i (0.49 km/s at 400 km on the equator) and, on an inclined orbit, a cross-track wind "
+       "OMEGA_EARTH r sin i cos u that pushes out of the plane (a 3D state then); False: the air at rest in the "
+       "inertial frame", "", False, when=AIR, kind="bool"),
     _p("mu", "orbit", "gravitational parameter of the central body", "m^3/s^2", MU_EARTH, 1e5, 1e21),
     _p("r_earth", "orbit", "equatorial radius of the central body", "m", R_EARTH, 1.0, 1e9),
 )

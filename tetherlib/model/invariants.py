@@ -10,6 +10,8 @@ the ~1 J of the tether's motion; both offsets are constants, so drifts are unaff
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -149,15 +151,16 @@ def to_orbiting_frame(Y: np.ndarray, m: np.ndarray, R0: float) -> np.ndarray:
     return np.stack([along, -radial], axis=-1)
 
 
-def to_inertial(Y: np.ndarray, t: np.ndarray, m: np.ndarray, n: float, R0: float):
+def to_inertial(Y: np.ndarray, t: np.ndarray, m: np.ndarray, n: float, R0: float, inclination: float = 0.0):
     """Positions and velocities in the Earth-centred inertial frame, m and m/s.
 
-    The reference orbit starts on the inertial x axis at t = 0 moving toward +y; its plane is
-    the inertial x-y plane, so a 3D state's Z (and vZ) is the inertial z (and its rate).
+    The reference orbit starts on the inertial x axis at t = 0, its ascending node, moving toward
+    +y; on the equator (``inclination`` 0, rad) its plane is the inertial x-y plane, so a 3D state's
+    Z (and vZ) is the inertial z (and its rate); else that plane turned about x by the inclination.
     """
     t = np.atleast_1d(np.asarray(t, dtype=float))
     ref = np.column_stack([np.full(t.size, R0), np.zeros(t.size), np.full(t.size, n), np.zeros(t.size), n * t])
-    pos, vel = to_inertial_orbit(Y.reshape((t.size,) + Y.shape[-2:]), m, ref)
+    pos, vel = to_inertial_orbit(Y.reshape((t.size,) + Y.shape[-2:]), m, ref, inclination)
     return pos.reshape(Y.shape[:-2] + pos.shape[-2:]), vel.reshape(Y.shape[:-2] + vel.shape[-2:])
 
 
@@ -204,9 +207,20 @@ def angular_momentum_orbit(Y: np.ndarray, m: np.ndarray, ref: np.ndarray) -> np.
     return np.sum(m * (r * (vY + 2.0 * w * X) + X * (vY + w * X) - Yp * (rd + vX - w * Yp)), axis=-1)
 
 
-def to_inertial_orbit(Y: np.ndarray, m: np.ndarray, ref: np.ndarray):
-    """:func:`to_inertial` on an eccentric reference orbit: its perigee on the inertial x axis,
-    the frame's X axis at the true anomaly nu from it."""
+def to_inertial_orbit(Y: np.ndarray, m: np.ndarray, ref: np.ndarray, inclination: float = 0.0):
+    """:func:`to_inertial` on an eccentric reference orbit: its perigee on the inertial x axis (the
+    ascending node of an inclined orbit, ``inclination`` in rad: the plane turned about x), the
+    frame's X axis at the true anomaly nu from it. An inclined orbit needs a 3D state."""
+    if inclination != 0.0:
+        if Y.shape[-1] != 3:
+            raise ValueError(f"inclination={math.degrees(inclination)!r} deg: the inertial frame of an inclined "
+                             "orbit needs a 3D state (3 columns)")
+        pos, vel = to_inertial_orbit(Y, m, ref)
+        ci, si = math.cos(inclination), math.sin(inclination)
+        for a in (pos, vel):
+            y, z = a[..., 1].copy(), a[..., 2].copy()
+            a[..., 1], a[..., 2] = ci * y - si * z, si * y + ci * z
+        return pos, vel
     M = m.shape[0]
     r, rd, w = _ref(ref)
     th = ref[:, 4, None]

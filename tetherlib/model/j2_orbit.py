@@ -1,9 +1,10 @@
 """The J2 reference orbit and its table for the kernel (``docs/model.md`` 16.6).
 
-The reference point starts at the ascending node on the inertial x axis (the Earth's pole the
-inertial z axis), at the true anomaly ``true_anomaly`` of the osculating Keplerian orbit of
-perigee radius r_earth + altitude, eccentricity e and inclination i (its perigee at the node
-for true_anomaly = 0): R0 = (r, 0, 0), V0 = (v_r, v_t cos i, v_t sin i). It is integrated under
+The osculating Keplerian orbit at t = 0 has perigee radius r_earth + altitude, eccentricity e,
+inclination i, its ascending node on the inertial x axis (the Earth's pole the inertial z axis) and
+its perigee at the node; the reference point starts at the true anomaly ``true_anomaly`` (= its
+argument of latitude): for true_anomaly = 0 R0 = (r, 0, 0), V0 = (v_r, v_t cos i, v_t sin i), as
+``result.inertial()`` puts every Keplerian reference orbit. It is integrated under
 central gravity + J2 by a fixed-step DOP853 (8th order, steps of NODE_DT / SUBSTEPS = 10 s, the
 state carried in compensated sums): node i's state depends on i
 only, not on how far the table reaches, so that every table of a run (the kernel's, the result's
@@ -49,7 +50,19 @@ def initial_state(params: TetherParams) -> tuple[np.ndarray, np.ndarray]:
     r = p / (1.0 + e * math.cos(nu))
     s = math.sqrt(params.mu / p)
     vr, vt = s * e * math.sin(nu), s * (1.0 + e * math.cos(nu))
-    return np.array([r, 0.0, 0.0]), np.array([vr, vt * math.cos(inc), vt * math.sin(inc)])
+    # the radial and along-track unit vectors at the argument of latitude nu (perigee at the node)
+    c, sn, ci, si = math.cos(nu), math.sin(nu), math.cos(inc), math.sin(inc)
+    er = np.array([c, sn * ci, sn * si])
+    et = np.array([-sn, c * ci, c * si])
+    return r * er, vr * er + vt * et
+
+
+def radius_range(coef: np.ndarray) -> tuple[float, float]:
+    """Least and greatest radius (m) of the reference orbit at the nodes of its table ``coef``
+    (``System.j2_tab``); between nodes it differs by far less than the air band's margin."""
+    R = coef[:, :, 0] + coef[:, :, 8]
+    r = np.sqrt(np.sum(R * R, axis=1))
+    return float(r.min()), float(r.max())
 
 
 @njit(cache=True)

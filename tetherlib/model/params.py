@@ -44,7 +44,6 @@ MIN_PARTICLE_MASS = 1.0e-9  #: kg, lightest interior particle rho * Lc (the chai
 
 #: j2=True with these fields: what it needs (``docs/model.md`` 16.6)
 _J2_NEEDS = (("gravity", "exact", "the J2 frame takes gravity exactly, the central part as a difference"),
-             ("atmosphere", "none", "the drag kernel assumes the planar frame's rate"),
              ("drive", "none", "drives are planar (docs/model.md 15.9)"),
              ("crossing", "elastic", "or 'plastic': the printed Eqs. 14-15 are planar"))
 
@@ -107,6 +106,7 @@ class TetherParams:
     area_mother: float | None = default("area_mother")
     area_sub: float | None = default("area_sub")
     area_crawler: float | None = default("area_crawler")
+    corotation: bool = default("corotation")
     mu: float = default("mu")
     r_earth: float = default("r_earth")
     _masses: np.ndarray = field(init=False, repr=False, compare=False)
@@ -161,7 +161,7 @@ class TetherParams:
         d = self.tether_diameter
         if d is None:
             d = math.sqrt(4.0 * self.line_density / (math.pi * LINE_MATERIAL_DENSITY))
-        names = ("drag_coefficient", "tether_diameter", "area_mother", "area_sub", "area_crawler") + {
+        names = ("drag_coefficient", "tether_diameter", "area_mother", "area_sub", "area_crawler", "corotation") + {
             "constant": ("air_density",), "msis": ("f107", "f107a", "ap")}.get(self.atmosphere, ())
         return {name: d if name == "tether_diameter" else in_use(name, getattr(self, name)) for name in names}
 

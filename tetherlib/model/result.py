@@ -1,6 +1,7 @@
 """The result of a simulation: arrays on the output grid, the crossing log, how the run ended."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -217,13 +218,17 @@ class SimulationResult:
         return inv.to_orbiting_frame(self.Y, self.masses, self.params.orbit_radius)
 
     def inertial(self) -> tuple[np.ndarray, np.ndarray]:
-        """Earth-centred inertial positions and velocities (n, M, D), m and m/s."""
+        """Earth-centred inertial positions and velocities (n, M, D), m and m/s: the Earth's pole
+        the z axis, the reference orbit's ascending node on the x axis at t = 0 (its perigee there;
+        an inclined orbit's plane turned about x by the inclination, a 3D state then), the J2
+        orbit's as it moves (``tetherlib.model.j2_orbit``)."""
         p = self.params
         if getattr(p, "j2", False):
             return inv.to_inertial_j2(self.Y, self.masses, self.j2_frames())
+        inc = math.radians(getattr(p, "inclination", 0.0))
         if p.eccentricity > 0.0:
-            return inv.to_inertial_orbit(self.Y, self.masses, self.reference_orbit())
-        return inv.to_inertial(self.Y, self.t, self.masses, p.mean_motion, p.orbit_radius)
+            return inv.to_inertial_orbit(self.Y, self.masses, self.reference_orbit(), inc)
+        return inv.to_inertial(self.Y, self.t, self.masses, p.mean_motion, p.orbit_radius, inc)
 
     def j2_frames(self) -> np.ndarray:
         """With j2: the J2 reference orbit's frame at the sample times (n, WS_ROWS, 3): its origin's

@@ -14,6 +14,7 @@ from ..core import j2 as j2_core
 from ..core import system as cs
 from . import atmosphere, j2_orbit
 from . import options as opt
+from .declare import OMEGA_EARTH
 from .drive import parameters as drive_parameters
 from .params import TetherParams
 
@@ -75,6 +76,9 @@ def build_system(params: TetherParams, with_crawler: bool = True, S0: float | No
         ws = np.zeros((5 + 2 * (dims - 1), ws.shape[1]))
         lam = np.zeros(params.n_particles + dims)
         n_acc = cs.ACC_ROWS
+    if params.corotation and dims != 3 and 0.0 < params.inclination < 180.0:
+        raise ValueError(f"corotation=True with inclination={params.inclination!r} deg needs a 3D state (3 columns): "
+                         "the air turning with the Earth blows across an inclined orbit's plane (docs/model.md 16.7)")
     if params.j2 and dims != 3:
         raise ValueError("j2=True needs a 3D state (3 columns): J2 on an inclined orbit pushes the tether "
                          "out of the plane (docs/model.md 16.6)")
@@ -159,10 +163,14 @@ def environment(params: TetherParams, t_end: float | None = None) -> dict:
     drag = params.drag
     if drag is not None:
         atmosphere.check_range(params)
-        fit = atmosphere.fit_band(params)
+        # with J2 the reference orbit's radius is the table's, not the Kepler orbit's
+        fit = atmosphere.fit_band(params, j2_orbit.radius_range(j2_tab) if params.j2 else None)
         bits |= cs.ENV_AIR
         cd = drag["drag_coefficient"]
         air[:4] = (fit.center, fit.half_width, params.r_earth, 0.5 * cd * drag["tether_diameter"])
+        if drag["corotation"]:
+            inc = math.radians(params.inclination)
+            air[environment_core.AIR_WE:] = (OMEGA_EARTH, math.sin(inc), math.cos(inc))
         air_rho = environment_core.density_blocks(fit.coef)
         air[environment_core.AIR_REACH] = series_reach(air, air_rho, params.length, fit.max_error)
         cda[0] = 0.5 * cd * drag["area_mother"]
@@ -170,4 +178,4 @@ def environment(params: TetherParams, t_end: float | None = None) -> dict:
         cda[params.n_particles] = 0.5 * cd * drag["area_crawler"]
     air_ws = np.zeros((environment_core.AIR_WS_ROWS, params.n_particles + 1 if drag is not None else 1))
     return {"env": bits, "orbit": orbit, "air": air, "air_rho": air_rho, "cda": cda, "env_pw": np.zeros(2),
-            "air_ws": air_ws, "j2_tab": j2_tab, "j2_par": j2_par, "j2_ws": np.zeros((j2_core.WS_ROWS, 3))}
+            "air_ws": air_ws, "air_fr": np.zeros(9), "j2_tab": j2_tab, "j2_par": j2_par, "j2_ws": np.zeros((j2_core.WS_ROWS, 3))}
