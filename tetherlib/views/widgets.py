@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 import ipywidgets as W
 
 from ..analysis.closed_forms import escape_law
-from ..model.declare import PARAM
+from ..model.declare import PARAM, PARAMS
 from ..model.options import DT_OUT, OPTIONS, T_END
 from ..model.param_docs import interval
 from ..model.params import MAST, TetherParams
@@ -106,6 +106,58 @@ def param_slider(name: str, value: float, low: float | None = None, high: float 
     if log:
         return W.FloatLogSlider(base=10, min=math.log10(lo), max=math.log10(hi), step=step or 0.1, **args)
     return W.FloatSlider(min=lo, max=hi, step=step or (hi - lo) / 100, **args)
+
+
+def _declared(name: str, kind: str, widget: str):
+    """The declaration of ``name``, which must be of ``kind``; ValueError naming it otherwise."""
+    p = PARAM.get(name)
+    if p is None or p.kind != kind:
+        fits = ", ".join(q.name for q in PARAMS if q.kind == kind)
+        what = "is not a TetherParams field" if p is None else f"is of kind {p.kind!r}"
+        raise ValueError(f"{widget}({name!r}): {name!r} {what}; {widget} takes a parameter of kind "
+                         f"{kind!r}: {fits}")
+    return p
+
+
+def param_text(name: str, value: float, **kw) -> W.FloatText:
+    """A number field for the real ``TetherParams`` field ``name``: its label and unit, and its
+    tooltip (help, range, unit) from the declaration (``tetherlib.model.declare``). A field, not
+    a slider: it takes any number, so the explorer checks it and names a bad one (a slider would
+    clamp it silently). ``kw`` goes to the widget; ValueError if ``name`` is not a real field."""
+    p = _declared(name, "real", "param_text")
+    return W.FloatText(**({"value": value, "description": p.control_label, "tooltip": _tooltip(p),
+                           "style": _STYLE} | kw))
+
+
+def param_checkbox(name: str, value: bool | None = None, **kw) -> W.Checkbox:
+    """A checkbox for the ``TetherParams`` field ``name`` of kind ``"bool"``: its description the
+    field's control label, its tooltip the name and help, from the declaration
+    (``tetherlib.model.declare``).
+
+    Parameters
+    ----------
+    name : str
+        A declared parameter of kind ``"bool"`` (``"j2"``).
+    value : bool or None
+        Ticked or not; None: the declared default.
+    **kw
+        Passed to ``ipywidgets.Checkbox`` (``layout``, ...).
+
+    Returns
+    -------
+    ipywidgets.Checkbox
+
+    Raises
+    ------
+    ValueError
+        ``name`` is not declared, or of another kind (a number, a choice): naming it, its kind and
+        the parameters of kind ``"bool"``.
+    """
+    p = _declared(name, "bool", "param_checkbox")
+    ticked = p.default if value is None else p.check(value)
+    # indent=False: the box beside its label, not pushed right by the descriptions' column
+    return W.Checkbox(**({"value": bool(ticked), "description": p.control_label, "tooltip": f"{p.name}: {p.help}",
+                          "indent": False, "style": _STYLE} | kw))
 
 
 def option_controls(params: TetherParams, fields: Sequence[str] = OPTION_FIELDS) -> dict:
