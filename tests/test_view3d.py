@@ -1,7 +1,10 @@
 """The 3D view (``tetherlib.views.view3d``): its traces hold the run's coordinates, the time
-slider moves them in the same figure, and an invalid setting is named in the widget."""
+slider moves them in the same figure, an invalid setting is named in the widget, and its J2
+checkbox and inclination (from the declaration) run the model's J2 run, the inclination alone
+changing nothing, as the explorer says."""
 from __future__ import annotations
 
+import dataclasses
 import html
 import math
 
@@ -9,9 +12,12 @@ import numpy as np
 import pytest
 
 import tetherlib as tl
+from tetherlib.model import declare
 from tetherlib.model.initial import turned_state
+from tetherlib.model.j2_orbit import secular_node_rate
 from tetherlib.views import view3d
 from tetherlib.views.explorer import HINT
+from tetherlib.views.widgets import param_checkbox
 
 P21 = tl.MAST.with_(n_particles=21)
 
@@ -101,3 +107,88 @@ def test_bad_input_is_named_in_the_widget_and_nothing_runs(field, value, words):
 def test_the_displayed_bundle_is_the_hint():
     e = view3d.out_of_plane_explorer(run=False)
     assert e._repr_mimebundle_()["text/plain"] == HINT
+
+
+J2_RUN = dict(S0=612.0, N=6, pitch_deg=5.0, roll_deg=10.0, t_end=600.0, dt_out=20.0)
+
+
+def test_the_j2_checkbox_and_the_inclination_field_come_from_the_declaration(monkeypatch):
+    declared = {p.name: p for p in declare.PARAMS}
+    box = param_checkbox("j2")
+    assert box.value is declared["j2"].default and box.description == declared["j2"].control_label
+    assert declared["j2"].help in box.tooltip
+    inc = view3d.out_of_plane_explorer(run=False).controls["inclination"]
+    assert inc.description == declared["inclination"].control_label == "inclination (deg)"
+    assert declared["inclination"].help in inc.tooltip and "[0, 180] deg" in inc.tooltip
+    # a new help or label in the declaration reaches the explorer's checkbox: nothing restated
+    changed = dataclasses.replace(declared["j2"], help="a new help for J2", label="J2 oblateness")
+    monkeypatch.setitem(declare.PARAM, "j2", changed)
+    e = view3d.out_of_plane_explorer(run=False, j2=True)
+    assert e.controls["j2"].description == "J2 oblateness" and "a new help for J2" in e.controls["j2"].tooltip
+    assert e.controls["j2"].value is True
+
+
+@pytest.mark.parametrize("name, words", [("inclination", ["inclination", "'real'", "j2"]),
+                                         ("gravity", ["gravity", "'choice'"]),
+                                         ("no_such_field", ["no_such_field", "not a TetherParams field"])])
+def test_a_checkbox_for_a_parameter_that_is_not_a_bool_is_refused(name, words):
+    with pytest.raises(ValueError) as err:
+        param_checkbox(name)
+    assert all(w in str(err.value) for w in words), str(err.value)
+
+
+@pytest.mark.parametrize("value, words", [
+    (200.0, ["inclination", "200.0", "0 <= inclination <= 180 deg"]),
+    (-0.5, ["inclination", "-0.5", "0 <= inclination <= 180 deg"]),
+    (math.inf, ["inclination", "inf", "<= inclination <="]),
+])
+def test_a_bad_inclination_is_named_in_the_widget_and_nothing_runs(value, words):
+    e = view3d.out_of_plane_explorer(t_end=200.0, dt_out=50.0, run=False, j2=True)
+    e.controls["inclination"].value = value
+    e.run()
+    assert e.result is None and e.figure is None and "invalid setting" in e.status.value
+    text = html.unescape(e.status.value)
+    assert all(w in text for w in words), text
+    with pytest.raises(ValueError, match="j2 = 'yes'.*True or False"):
+        view3d.check_start(tl.MAST, 600.0, 6, 0.0, 0.0, 51.6, "yes")
+
+
+def test_a_j2_run_of_the_explorer_is_the_models_j2_run_and_says_so():
+    e = view3d.out_of_plane_explorer(**J2_RUN, inclination_deg=51.6, j2=True)
+    r = e.result
+    assert r.params.j2 and r.params.inclination == 51.6 and r.params.gravity == "exact"
+    p = tl.MAST.with_(n_particles=6, inclination=51.6, j2=True)
+    direct = tl.simulate(p, None, initial=turned_state(p, 612.0, math.radians(5.0), math.radians(10.0)),
+                         t_end=600.0, dt_out=20.0)
+    np.testing.assert_array_equal(r.Y, direct.Y)
+    rate = math.degrees(secular_node_rate(p.mu, p.semi_major_axis, p.eccentricity, math.radians(51.6),
+                                          p.r_earth)) * 86400.0
+    text = html.unescape(e.status.value)
+    assert "J2 on, inclination 51.6 deg" in text and f"{rate:+.2f} deg/day" in text, text
+    assert not e.controls["inclination"].disabled and "J2 on" in html.unescape(e.orbit_note.value)
+    # unticked: the same inclination on a Kepler orbit, another out-of-plane motion (J2 moved the
+    # bodies' Z by ~0.1 m in these 600 s; the integration's own error is below a micrometre)
+    e.controls["j2"].value = False
+    assert e.controls["inclination"].disabled and "J2 only" in e.orbit_note.value
+    e.run()
+    kepler = e.result
+    assert not kepler.params.j2 and kepler.params.inclination == 51.6 and "J2" not in e.status.value
+    assert np.max(np.abs(kepler.positions[..., 2] - r.positions[..., 2])) > 1e-3
+
+
+def test_without_j2_the_inclination_gives_the_equatorial_numbers_as_the_ui_says():
+    inclined = view3d.out_of_plane_explorer(**J2_RUN, inclination_deg=51.6).result
+    equatorial = view3d.out_of_plane_explorer(**J2_RUN).result
+    assert inclined.params.inclination == 51.6 and equatorial.params.inclination == 0.0
+    assert np.array_equal(inclined.Y, equatorial.Y) and np.array_equal(inclined.t, equatorial.t)
+    assert np.array_equal(inclined.tension, equatorial.tension)
+
+
+def test_j2_brings_the_exact_gravity_and_the_status_says_it_replaced_the_systems():
+    e = view3d.out_of_plane_explorer(params=tl.MAST.with_(gravity="linear"), **(J2_RUN | {"t_end": 100.0}),
+                                     inclination_deg=97.0, j2=True)
+    assert e.result.params.gravity == "exact" and e.result.params.j2
+    assert "the system's 'linear' replaced" in html.unescape(e.status.value)
+    e.controls["j2"].value = False
+    e.run()
+    assert e.result.params.gravity == "linear"  # the system's own gravity without J2

@@ -1,7 +1,7 @@
 """``python -m tetherlib app``: the Voila app serves the explorer on 127.0.0.1 behind a token,
 redraws when S0, N and the crossing change, speaks the reader's words, offers its animation as a
 download without writing a file, shows labels that fit, stops with its kernel on Ctrl-C, and draws
-its 3D tab (plotly's WebGL scene) offline, its time slider moving the tether."""
+its 3D tab (plotly's WebGL scene) offline, its time slider moving the tether, and runs it with J2."""
 from __future__ import annotations
 
 import base64
@@ -17,8 +17,8 @@ import urllib.request
 import psutil
 import pytest
 from conftest import external, free_port, record_latency, screenshot, start, stop, wait_listening
-from explorer_page import (EXPLORER, PLOT, check_view3d, cut_texts, drag_s0, error_texts, figure_hash, select_n,
-                           select_option, status_text, wait_figure)
+from explorer_page import (BOX3D, EXPLORER, PLOT, check_view3d, cut_texts, drag_s0, drawn_3d, error_texts, figure_hash,
+                           select_n, select_option, status_text, wait_figure)
 
 
 @pytest.fixture()
@@ -168,5 +168,31 @@ def test_app_3d_tab_draws_offline_and_its_time_slider_moves_the_tether(app, page
     record_latency("Voila app", "3D tab first run and view", time.perf_counter() - opened)
     check_view3d(page, "Voila app", "app_view3d", record_latency, screenshot)
     assert page.locator(PLOT).first.bounding_box()["width"] > 300  # sized in a visible tab, not collapsed
+
+    # J2: the inclination is greyed out until the checkbox is ticked, then a run says it had J2
+    inclination = page.locator(f'{BOX3D} .widget-text:has(label:text-is("inclination (deg)")) input').first
+    j2 = page.locator(f"{BOX3D} .widget-checkbox input[type=checkbox]").first
+    assert inclination.is_disabled() and "J2 only" in page.locator(BOX3D).first.inner_text()
+    j2.check()
+    page.wait_for_function("(el) => !el.disabled", arg=inclination.element_handle(), timeout=30_000)
+    inclination.fill("51.6")
+    inclination.press("Enter")  # a FloatText sends its value on Enter (or on leaving it)
+    status = page.locator(f"{BOX3D} > .widget-html").first
+    page.wait_for_function("(el) => el.innerText.includes('-5.00 deg/day')",  # the note: the new inclination's rate
+                           arg=page.locator(BOX3D).first.element_handle(), timeout=30_000)
+    clicked = time.perf_counter()
+    page.locator(f"{BOX3D} button", has_text="Run").first.click()
+    page.wait_for_function("(el) => el.innerText.includes('J2 on')", arg=status.element_handle(), timeout=240_000)
+    record_latency("Voila app", "3D view J2 run", time.perf_counter() - clicked)
+    text = status.inner_text()
+    assert "crawler" in text and "J2 on, inclination 51.6 deg" in text and "deg/day" in text, text
+    assert "invalid" not in text and "failed" not in text, text
+    page.locator(PLOT).first.scroll_into_view_if_needed()
+    page.wait_for_timeout(500)  # the GL scene paints on the next frames
+    assert drawn_3d(page)["title"].startswith("t = 0 s")  # the new run, from its start
+    assert not cut_texts(page.locator(f"{BOX3D} label, {BOX3D} .widget-label")), \
+        cut_texts(page.locator(f"{BOX3D} label, {BOX3D} .widget-label"))
+    screenshot(page, "app_view3d_j2")
+    assert not error_texts(page), error_texts(page)
     assert not problems, problems
     assert external(page.context.requests, {app["port"]}) == []

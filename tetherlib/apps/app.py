@@ -64,8 +64,11 @@ def explorer(**options):
     S0, N and e (:func:`tetherlib.views.late_phase_explorer`). The fourth a speed-driven climber's
     transit: speed, direction, ramps, a pause and N,
     with the rigid closed form (:func:`tetherlib.views.climber_explorer`). The fifth the rigid
-    tether started out of its orbit plane: S0, N, pitch and roll, in an interactive 3D view with a
-    time slider (:func:`tetherlib.views.view3d.out_of_plane_explorer`, plotly's WebGL scene, whose
+    tether started out of its orbit plane: S0, N, pitch (deg) and roll (deg), and the orbit: a J2
+    checkbox (the Earth's oblateness; with it gravity is the exact one and the status line gives
+    the node's secular rate, deg/day) and the inclination (deg, greyed out without J2: a Kepler
+    orbit's dynamics do not depend on it), in an interactive 3D view with a time slider
+    (:func:`tetherlib.views.view3d.out_of_plane_explorer`, plotly's WebGL scene, whose
     JavaScript comes from the installed ``anywidget`` lab extension: no network). A tab simulates
     when it is first opened, so the app starts as fast as the first one alone.
 

@@ -9,8 +9,9 @@ through the widget's comm and the installed lab extension, so it draws with no n
 widely used and actively released; its traces can be changed in place, so the time slider
 moves the tether without rebuilding the figure, and its 3D scene has labelled axes with units.
 
-The axes are the Hill frame of the reference orbit: X radially outward, Y the flight direction,
-Z = X x Y the orbit normal (cross-track), all in m and drawn to one scale.
+The axes are the Hill frame of the reference orbit (with J2, of the J2 reference orbit): X
+radially outward, Y the flight direction, Z = X x Y the orbit normal (cross-track), all in m and
+drawn to one scale.
 """
 from __future__ import annotations
 
@@ -24,19 +25,22 @@ from matplotlib.colors import to_hex
 
 from ..model.declare import PARAM
 from ..model.initial import turned_state
+from ..model.j2_orbit import secular_node_rate
 from ..model.outputs import plain_message
 from ..model.params import MAST, TetherParams
 from ..model.result import SimulationError, SimulationResult
 from ..model.simulate import simulate
 from .explorer import HintRepr, status_html
 from .style import BODY_COLORS
-from .widgets import N_OPTIONS
+from .widgets import N_OPTIONS, param_checkbox, param_text
 
 #: largest |pitch| and |roll| the explorer starts from, degrees (|roll| < 90 for the turned start)
 MAX_ANGLE_DEG = 80.0
 #: the traces of :func:`tether_figure_3d`, in order
 TRACES = ("tether", "end bodies", "crawler", "subsatellite path", "crawler path")
 _STYLE = {"description_width": "initial"}
+#: s in a day: the node's secular rate is shown in deg/day
+DAY = 86400.0
 
 
 def _axes_ranges(P: np.ndarray, L: float) -> list[list[float]]:
@@ -126,9 +130,32 @@ def tether_figure_3d(result: SimulationResult, frame: int = -1) -> go.FigureWidg
     return fig
 
 
-def check_start(params: TetherParams, S0: float, N: int, pitch_deg: float, roll_deg: float) -> TetherParams:
-    """``params`` with N particles, after checking the explorer's settings; ValueError naming
-    the setting, its value and the allowed range."""
+def check_start(params: TetherParams, S0: float, N: int, pitch_deg: float, roll_deg: float,
+                inclination_deg: float = 0.0, j2: bool = False) -> TetherParams:
+    """``params`` with the explorer's settings, after checking them; ValueError naming the
+    setting, its value and the allowed range.
+
+    Parameters
+    ----------
+    params : TetherParams
+        The system (rigid, no drive, no atmosphere).
+    S0 : float
+        The crawler's start, m from the mother (0 < S0 < L).
+    N : int
+        Number of particles (2 ... 1001).
+    pitch_deg, roll_deg : float
+        Initial tilts, degrees (within +-:data:`MAX_ANGLE_DEG`).
+    inclination_deg : float
+        The reference orbit's inclination, degrees, in the declared range (0 ... 180).
+    j2 : bool
+        The Earth's oblateness J2 on every body; with it gravity is set to ``"exact"`` (J2 is
+        built on the exact gravity only: ``TetherParams``).
+
+    Returns
+    -------
+    TetherParams
+        ``params`` with ``n_particles=N``, ``inclination``, ``j2`` (and ``gravity="exact"`` with J2).
+    """
     lo, hi = int(PARAM["n_particles"].low), 1001
     if not (isinstance(N, (int, np.integer)) and lo <= N <= hi):
         raise ValueError(f"N = {N!r} is outside the allowed range {lo} <= N <= {hi} (the explorer's largest)")
@@ -136,25 +163,37 @@ def check_start(params: TetherParams, S0: float, N: int, pitch_deg: float, roll_
         if not (isinstance(v, (int, float)) and math.isfinite(v) and abs(v) <= MAX_ANGLE_DEG):
             raise ValueError(f"{name} = {v!r} deg is outside the allowed range "
                              f"-{MAX_ANGLE_DEG:g} <= {name} <= {MAX_ANGLE_DEG:g} deg")
-    p = params.with_(n_particles=int(N))
+    inc = PARAM["inclination"]
+    if not (isinstance(inclination_deg, (int, float)) and not isinstance(inclination_deg, bool)
+            and math.isfinite(inclination_deg) and inc.low <= inclination_deg <= inc.high):
+        raise ValueError(f"inclination = {inclination_deg!r} deg is outside the allowed range {inc.span()}")
+    if not isinstance(j2, (bool, np.bool_)):
+        raise ValueError(f"j2 = {j2!r} is not allowed: it must be True or False (ticked or not)")
+    # j2=True is built on gravity="exact" only (its frame takes gravity exactly, the central part
+    # as a difference), so the checkbox brings it along rather than refusing a system given with
+    # gravity="linear"; the status line says so
+    p = params.with_(n_particles=int(N), inclination=float(inclination_deg), j2=bool(j2),
+                     **({"gravity": "exact"} if j2 else {}))
     if not (isinstance(S0, (int, float)) and 0.0 < S0 < p.length):
         raise ValueError(f"S0 = {S0!r} m is outside the allowed range 0 < S0 < L = {p.length:g} m")
     return p
 
 
 class OutOfPlaneExplorer(HintRepr, W.VBox):
-    """S0, N, pitch and roll, a Run button, the 3D view and a time slider
-    (:func:`out_of_plane_explorer`).
+    """S0, N, pitch and roll, the orbit's inclination and J2, a Run button, the 3D view and a
+    time slider (:func:`out_of_plane_explorer`).
 
     Attributes
     ----------
-    controls : dict of widgets (``S0``, ``N``, ``pitch``, ``roll``); run_button : ipywidgets.Button;
-    status : ipywidgets.HTML; figure : FigureWidget or None (until a first run); time : ipywidgets.IntSlider
-    (output index, its readout the time in s beside it); result : SimulationResult or None
+    controls : dict of widgets (``S0``, ``N``, ``pitch``, ``roll``, ``inclination``, ``j2``);
+    run_button : ipywidgets.Button; status : ipywidgets.HTML; orbit_note : ipywidgets.HTML (what the
+    inclination and J2 do with the current setting); figure : FigureWidget or None (until a first
+    run); time : ipywidgets.IntSlider (output index, its readout the time in s beside it);
+    result : SimulationResult or None
     """
 
     def __init__(self, params: TetherParams, S0: float, N: int, pitch_deg: float, roll_deg: float,
-                 t_end: float, dt_out: float, run: bool = True):
+                 t_end: float, dt_out: float, run: bool = True, inclination_deg: float = 0.0, j2: bool = False):
         self.params, self.t_end, self.dt_out = params, float(t_end), float(dt_out)
         self.result: SimulationResult | None = None
         self.figure: go.FigureWidget | None = None
@@ -164,7 +203,15 @@ class OutOfPlaneExplorer(HintRepr, W.VBox):
                             layout=W.Layout(width="110px")),
             "pitch": W.FloatText(value=pitch_deg, description="pitch (deg)", style=_STYLE, layout=W.Layout(width="150px")),
             "roll": W.FloatText(value=roll_deg, description="roll (deg)", style=_STYLE, layout=W.Layout(width="150px")),
+            "inclination": param_text("inclination", inclination_deg, layout=W.Layout(width="190px")),
+            "j2": param_checkbox("j2", j2, layout=W.Layout(width="60px")),
         }
+        # without J2 the orbit is Kepler's, whose dynamics do not depend on the inclination: the
+        # field is greyed out and the note beside it says so, rather than it silently doing nothing
+        self.orbit_note = W.HTML(layout=W.Layout(margin="0 0 0 8px"))
+        for name in ("inclination", "j2"):
+            self.controls[name].observe(lambda _change: self._orbit_changed(), names="value")
+        self._orbit_changed()
         self.run_button = W.Button(description="Run", button_style="primary")
         self.run_button.on_click(lambda _b: self.run())
         self.status = W.HTML()
@@ -173,10 +220,24 @@ class OutOfPlaneExplorer(HintRepr, W.VBox):
         self.time_label = W.Label()
         self.time.observe(self._moved, names="value")
         self.view = W.Box()
-        super().__init__([W.HBox(list(self.controls.values()) + [self.run_button], layout=W.Layout(flex_flow="row wrap")),
+        start = [self.controls[k] for k in ("S0", "N", "pitch", "roll")] + [self.run_button]
+        orbit = [self.controls["j2"], self.controls["inclination"], self.orbit_note]
+        super().__init__([W.HBox(start, layout=W.Layout(flex_flow="row wrap")),
+                          W.HBox(orbit, layout=W.Layout(flex_flow="row wrap", align_items="center")),
                           self.status, self.view, W.HBox([self.time, self.time_label])])
         if run:
             self.run()
+
+    def _orbit_changed(self) -> None:
+        """Grey out the inclination without J2 and say what the two do now."""
+        j2, inc = self.controls["j2"].value, self.controls["inclination"].value
+        self.controls["inclination"].disabled = not j2
+        if not j2:
+            self.orbit_note.value = ("<i>the inclination matters with J2 only: without it the orbit is Kepler's, "
+                                     "whose dynamics do not depend on it</i>")
+            return
+        rate = node_rate_text(self.params, inc)
+        self.orbit_note.value = html.escape(f"J2 on, with gravity 'exact'{f': {rate}' if rate else ''}")
 
     def _moved(self, change) -> None:
         if self.result is not None and self.figure is not None:
@@ -188,7 +249,7 @@ class OutOfPlaneExplorer(HintRepr, W.VBox):
         v = {k: w.value for k, w in self.controls.items()}
         self.status.value = "<i>simulating...</i>"
         try:
-            p = check_start(self.params, v["S0"], v["N"], v["pitch"], v["roll"])
+            p = check_start(self.params, v["S0"], v["N"], v["pitch"], v["roll"], v["inclination"], v["j2"])
             # on a joint the crawler starts on the string its acceleration points into
             initial = turned_state(p, float(v["S0"]), math.radians(v["pitch"]), math.radians(v["roll"]))
         except ValueError as err:
@@ -210,23 +271,46 @@ class OutOfPlaneExplorer(HintRepr, W.VBox):
         with self.time.hold_trait_notifications():
             self.time.max, self.time.value = result.t.size - 1, 0
         self.time_label.value = f"t = {result.t[0]:.0f} s"
-        self.status.value = status_html(result, error)
+        self.status.value = status_html(result, error) + (html.escape(self._j2_text(p)) if p.j2 else "")
 
+    def _j2_text(self, p: TetherParams) -> str:
+        """What the status line adds for a J2 run: the inclination, the gravity (and that it was
+        replaced, for a system given with another), the node's secular rate."""
+        gravity = (f"gravity 'exact' (J2 needs it; the system's {self.params.gravity!r} replaced)"
+                   if self.params.gravity != p.gravity else "gravity 'exact'")
+        return f". J2 on, inclination {p.inclination:g} deg, {gravity}: {node_rate_text(p, p.inclination)}"
+
+
+
+def node_rate_text(params: TetherParams, inclination_deg: float) -> str:
+    """The J2 secular rate of the ascending node of ``params``' reference orbit at
+    ``inclination_deg`` (degrees), in words, deg/day (:func:`tetherlib.model.j2_orbit.secular_node_rate`);
+    "" for an inclination outside the declared range (the explorer refuses it)."""
+    inc = PARAM["inclination"]
+    if not (isinstance(inclination_deg, (int, float)) and inc.low <= inclination_deg <= inc.high):
+        return ""
+    rate = secular_node_rate(params.mu, params.semi_major_axis, params.eccentricity,
+                             math.radians(inclination_deg), params.r_earth)
+    return f"the orbit's node moves {math.degrees(rate) * DAY:+.2f} deg/day (J2's secular rate)"
 
 
 def out_of_plane_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int = 21, pitch_deg: float = 0.0,
                           roll_deg: float = 5.0, t_end: float = 8000.0, dt_out: float = 20.0,
-                          run: bool = True) -> OutOfPlaneExplorer:
+                          run: bool = True, inclination_deg: float = 0.0, j2: bool = False) -> OutOfPlaneExplorer:
     """The rigid tether with a free crawler started straight, turned by pitch and roll and
     turning with the orbit (:func:`tetherlib.model.initial.turned_state`), in 3D: fields for S0,
-    N, the pitch and the roll, a Run button, the view of :func:`tether_figure_3d` and a time
-    slider over the run's outputs. An invalid setting shows its message (the setting, its value,
-    the allowed range) and runs nothing.
+    N, the pitch and the roll, a J2 checkbox and the orbit's inclination, a Run button, the view
+    of :func:`tether_figure_3d` and a time slider over the run's outputs. An invalid setting
+    shows its message (the setting, its value, the allowed range) and runs nothing. Without J2
+    the inclination field is greyed out (a Kepler orbit's dynamics do not depend on it; a run
+    gives the equatorial numbers exactly); with J2 the status line says so, with the node's
+    secular rate in deg/day.
 
     Parameters
     ----------
     params : TetherParams
-        The system (rigid, no drive); N is replaced by the control's.
+        The system (rigid, no drive, no atmosphere); N, the inclination and J2 are replaced by
+        the controls' (with J2, gravity by ``"exact"``, the only gravity J2 is built on).
     S0 : float
         The crawler's start, m from the mother (on a joint: on the string its acceleration points
         into, as the planar start).
@@ -240,9 +324,16 @@ def out_of_plane_explorer(params: TetherParams = MAST, S0: float = 600.0, N: int
         Output spacing, s.
     run : bool
         Simulate and draw at construction.
+    inclination_deg : float
+        The reference orbit's inclination to the equator, degrees (0 ... 180, the declared range
+        of ``TetherParams.inclination``); it matters with ``j2`` only.
+    j2 : bool
+        The Earth's oblateness J2 on every body, in the frame of the J2 reference orbit
+        (``TetherParams.j2``).
 
     Returns
     -------
     OutOfPlaneExplorer
     """
-    return OutOfPlaneExplorer(params, S0, N, pitch_deg, roll_deg, t_end, dt_out, run=run)
+    return OutOfPlaneExplorer(params, S0, N, pitch_deg, roll_deg, t_end, dt_out, run=run,
+                              inclination_deg=inclination_deg, j2=j2)
