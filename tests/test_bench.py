@@ -160,3 +160,22 @@ def test_elastic_only_quick_reports_both_starts_beside_the_rigid_tether():
     from tetherlib.apps import bench_elastic
     text = "\n".join(bench_elastic.lines(m, markdown=True))
     assert text.count("| elastic |") == 2 and "elastic / rigid" in text
+
+
+def test_3d_only_quick_times_both_layouts_and_the_rolled_start():
+    # issue 18: RHS, driven RHS and whole runs planar vs three columns, the planar start's numbers kept
+    out = subprocess.run([sys.executable, "-m", "tetherlib", "bench", "--3d-only", "--quick", "--json"],
+                         capture_output=True, text=True, check=True)
+    m = json.loads(out.stdout)["three_d"]
+    assert [r["N"] for r in m["rhs"]] == [6, 21]
+    for r in m["rhs"]:
+        assert r["production_2d_s"]["median"] > 0.0 and r["ratio_3d_over_planar"] > 0.0
+    assert m["driven"]["driven_3d_s"]["median"] > 0.0
+    for r in m["runs"]:
+        assert r["same_as_planar"]  # the planar start in three columns is the planar run
+        assert r["3d_planar"]["steps"] == r["planar"]["steps"]
+        assert r["3d_planar"]["max_abs_Z_m"] == 0.0 and r["3d_rolled"]["max_abs_Z_m"] > 1.0  # out of the plane
+        assert r["3d_rolled"]["energy_drift"] < 1e-6
+    from tetherlib.apps import bench_3d
+    text = "\n".join(bench_3d.lines(m, markdown=True))
+    assert "| speed drive, N = 21 |" in text and text.count("same numbers") == 1

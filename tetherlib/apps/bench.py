@@ -37,6 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="measure only the slack tether's rows (rigid beside it, the 64-member ensemble)")
     parser.add_argument("--elastic-only", action="store_true",
                         help="measure only the elastic tether's whole runs (N=101, S0=600 and 650 m, rigid beside)")
+    parser.add_argument("--3d-only", dest="three_d_only", action="store_true",
+                        help="measure only the three-component rows (RHS and whole runs, planar vs 3D, the driven RHS)")
     parser.add_argument("--no-fresh-compile", action="store_true", help="skip the empty-cache compile measurement")
     parser.add_argument("--elastic-big-t", type=float, default=None, metavar="S",
                         help="length of the elastic N=1001 run, s (default: that of the rigid one, 1000 s; "
@@ -266,6 +268,11 @@ def run(args) -> int:
             from .bench_slack import lines, slack_costs
             m = {"slack_tether": slack_costs(args.quick, args.reps or (1 if args.quick else 3))}
             print(json.dumps(m) if args.json else "\n".join(lines(m["slack_tether"], markdown=args.markdown)))
+            return 0
+        if args.three_d_only:
+            from .bench_3d import costs_3d, lines
+            m = {"three_d": costs_3d(args.quick, args.reps or (1 if args.quick else 3))}
+            print(json.dumps(m) if args.json else "\n".join(lines(m["three_d"], markdown=args.markdown)))
             return 0
         if args.elastic_only:
             from .bench_elastic import elastic_full_costs, lines
