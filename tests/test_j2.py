@@ -146,7 +146,7 @@ def test_dumbbell_against_an_inertial_frame_oracle():
     (dict(inclination=-1.0), "inclination"),
     (dict(j2=True, gravity="linear"), "gravity"),
     (dict(j2=True, corotation=True), "corotation"),  # the air's rotation needs an atmosphere
-    (dict(j2=True, drive_speed=0.1), "drive"),
+    (dict(j2=True, crossing="paper"), "crossing"),
     (dict(j2="yes"), "j2"),
 ])
 def test_bad_input_is_refused_in_one_line(kw, word):
@@ -175,3 +175,19 @@ def test_the_j2_study_table():
     assert j2["roll_amplitude_deg"] > 0.01 and j2["max_abs_Z_m"] > 0.1 and j2["pitch_amplitude_deg"] > 0.01
     assert -6.0 < j2["nodal_regression_deg_per_day"] < -4.0  # one orbit: short-period terms left in
     assert j2["energy_drift"] < 5e-8 and j2["angular_momentum_drift"] < 5e-8
+
+
+@pytest.mark.parametrize("tether, drive", [("rigid", dict(drive_speed=0.3, drive_ramp=300.0)),
+                                           ("rigid", dict(drive_force=0.002)),
+                                           ("slack", dict(drive_speed=0.3, drive_ramp=300.0))])
+def test_driven_climber_with_j2_closes_the_balance(tether, drive):
+    """The drive in the J2 frame: the drive's rows take this frame's applied accelerations; the
+    inertial energy with the J2 potential and the drive's work booked."""
+    p = tl.MAST.with_(n_particles=21, altitude=400e3, inclination=51.6, j2=True, tether=tether, **drive)
+    r = tl.simulate(p, 600.0, t_end=2000.0, dt_out=10.0)
+    assert r.end == "subsatellite"
+    assert r.energy_drift < 5e-8 and r.max_residual < 1e-6
+    assert abs(r.drive_work[-1]) > 1e3 * r.energy_drift * r.energy_scale  # the booking matters
+    assert np.max(np.abs(r.Y[:, :, 2])) > 0.1  # J2 moved it out of the plane
+    if tether == "slack":
+        assert np.all(r.tension >= 0.0)

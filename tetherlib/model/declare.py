@@ -218,7 +218,7 @@ PARAMS: tuple[Param, ...] = (
        "inertial x axis and its perigee there: it matters with j2 and with the air's corotation only, a Kepler "
        "orbit's gravity not depending on it", "deg", 0.0, 0.0, 180.0),
     _p("j2", "orbit", "the Earth's oblateness J2 on every body, in the frame of a J2 reference orbit that starts "
-       "at its ascending node: a 3D run, with gravity='exact' and no drive", "", False, kind="bool"),
+       "at its ascending node: a 3D run, with gravity='exact'", "", False, kind="bool"),
     _p("atmosphere", "atmosphere", "air drag model, the air at rest in the inertial frame unless corotation", "",
        opt.default("atmosphere"), **_CHOICE),
     _p("air_density", "atmosphere", "the air density everywhere", "kg/m^3", None, 0.0, 10.0, when=CONSTANT,

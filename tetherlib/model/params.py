@@ -44,7 +44,6 @@ MIN_PARTICLE_MASS = 1.0e-9  #: kg, lightest interior particle rho * Lc (the chai
 
 #: j2=True with these fields: what it needs (``docs/model.md`` 16.6)
 _J2_NEEDS = (("gravity", "exact", "the J2 frame takes gravity exactly, the central part as a difference"),
-             ("drive", "none", "drives are planar (docs/model.md 15.9)"),
              ("crossing", "elastic", "or 'plastic': the printed Eqs. 14-15 are planar"))
 
 
