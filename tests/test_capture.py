@@ -101,3 +101,13 @@ def test_elastic_free_measure_is_the_slide_of_the_right_hand_side():
         sys.minv[J] = 1.0 / sys.m[J]
         sys.capture[0] = -1
     assert seen == {cap.FREE_FORWARD, cap.FREE_BACKWARD}  # both ways were tested
+
+
+def test_a_driven_crawler_caught_in_a_fold_says_what_is_not_modelled():
+    """The capture is the free crawler's: a driven one caught in a fold ends the run `stuck`, and
+    the reason says why (a force-driven crawler on the elastic tether, N = 21, does so at 1406 s)."""
+    from tetherlib.model.segments import fold_reason
+    free = fold_reason(build_system(tl.MAST.with_(n_particles=6)))
+    driven = fold_reason(build_system(tl.MAST.with_(n_particles=6, drive_force=0.002)))
+    assert free == "it re-crosses the joint at once: caught in a fold"
+    assert driven.startswith(free) and "driven crawler is not captured" in driven

@@ -176,7 +176,7 @@ def run_segments(sys: System, Y: np.ndarray, k: int, t_end: float, integrate: In
                 log.sample(t, Y, k)
                 continue
             log.end = "stuck"
-            log.stuck = _stuck_record(Y, J, k, sys, "it re-crosses the joint at once: caught in a fold")
+            log.stuck = _stuck_record(Y, J, k, sys, fold_reason(sys))
             log.sample(t, Y, k)
             break
         if out.status < 0:
@@ -300,6 +300,15 @@ def monitor_events(mon: np.ndarray | None) -> np.ndarray:
             slot = cm.MON_MARKS + 2 * i
             rows.append(("mark", mon[slot + 1], i, mon[slot]))
     return np.array(rows, dtype=EVENT_DTYPE)
+
+
+def fold_reason(sys: System) -> str:
+    """Why a crawler caught in a fold ends the run: what is not modelled, in one line."""
+    why = "it re-crosses the joint at once: caught in a fold"
+    if sys.drive != DRIVE_NONE:
+        why += ("; a driven crawler is not captured at a joint (the capture is built for the free "
+                "crawler, docs/model.md 14)")
+    return why
 
 
 def _stuck_record(Y: np.ndarray, J: int, k: int, sys: System, reason: str) -> dict:
