@@ -152,7 +152,11 @@ def _frame_eci(p, sy, t):
 
 def _oracle_eci(p, sy, pos, vel, t, density):
     """Drag forces (N, in the frame's axes) on every body and their inertial power (W), the air
-    turning with the Earth (or at rest: ``p.corotation`` False)."""
+    turning with the Earth (or at rest: ``p.corotation`` False).
+
+    :func:`_oracle` in the inertial frame, for every frame the kernel runs in; not a replacement
+    for it: differences of inertial velocities of ~7.7 km/s keep ~1e-11 of the drag, against the
+    rotating frame's 1e-12 (measured: 7e-12 and 9e-12 with constant air)."""
     R, V, C, w = _frame_eci(p, sy, t)
     D = pos.shape[1]
     rho, v = np.zeros((pos.shape[0], 3)), np.zeros((pos.shape[0], 3))

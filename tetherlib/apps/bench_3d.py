@@ -29,7 +29,7 @@ from ..model.params import MAST
 from ..model.result import SimulationError
 from ..model.simulate import simulate
 from ..model.system import build_system
-from .costs import _rhs_loop, _state, _stats, _timed, rhs_3d_costs
+from .costs import _rhs_loop, _state, _stats, interleaved, rhs_3d_costs
 
 FULL = {"ns": (101, 1001), "runs": ((101, 600.0, 20000.0), (1001, 650.0, 1000.0)), "drive_N": 101}
 QUICK = {"ns": (6, 21), "runs": ((6, 600.0, 2000.0), (21, 650.0, 300.0)), "drive_N": 21}
@@ -57,14 +57,7 @@ def driven_rhs_costs(N: int, reps: int) -> dict:
         sy = build_system(p, S0=600.0, dims=dims)
         Z = np.vstack([Z0, np.zeros((sy.n_acc, dims))])
         work.append((name, Z, np.empty_like(Z), sy))
-    calls = _calls(work[0][1], work[0][2], k, work[0][3])
-    times = {name: [] for name, _, _, _ in work}
-    for _, Z, F, sy in work:
-        _rhs_loop(Z, F, k, sy, 10)
-    for _ in range(reps):
-        for name, Z, F, sy in work:
-            times[name].append(_timed(lambda: _rhs_loop(Z, F, k, sy, calls)) / calls)
-    out = {name: _stats(v) for name, v in times.items()}
+    out = interleaved(work, k, _calls(work[0][1], work[0][2], k, work[0][3]), reps)
     base = out["driven_2d_s"]["median"]
     out["ratio_driven_3d_planar_over_planar"] = out["driven_3d_planar_s"]["median"] / base
     out["ratio_driven_3d_over_planar"] = out["driven_3d_s"]["median"] / base

@@ -111,6 +111,19 @@ def rhs_costs(ns, dense_max: int, reps: int) -> list[dict]:
     return rows
 
 
+def interleaved(work: list, k: int, calls: int, reps: int) -> dict:
+    """Seconds per right-hand side of every case of ``work`` (name, state, derivative array,
+    system), timed in turn ``reps`` times so that a shared machine's load falls on all alike:
+    name -> median, min, max."""
+    times = {name: [] for name, _, _, _ in work}
+    for _, Z, F, sy in work:
+        _rhs_loop(Z, F, k, sy, 10)
+    for _ in range(reps):
+        for name, Z, F, sy in work:
+            times[name].append(_timed(lambda: _rhs_loop(Z, F, k, sy, calls)) / calls)
+    return {name: _stats(v) for name, v in times.items()}
+
+
 def rhs_3d_costs(p, Y: np.ndarray, k: int, calls: int, reps: int) -> dict:
     """Seconds per right-hand side of the one code path with three columns (issue 18): the
     planar state with a zero Z column (``production_3d_planar_s``) and the same chain turned out
@@ -123,14 +136,7 @@ def rhs_3d_costs(p, Y: np.ndarray, k: int, calls: int, reps: int) -> dict:
     c, s = np.cos(0.3), np.sin(0.3)
     turned = Y3 @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]).T
     cases = (("production_2d_s", Y, sys2), ("production_3d_planar_s", Y3, sys3), ("production_3d_s", turned, sys3))
-    times = {name: [] for name, _, _ in cases}
-    work = [(name, Z, np.empty_like(Z), sy) for name, Z, sy in cases]
-    for _, Z, F, sy in work:
-        _rhs_loop(Z, F, k, sy, 10)
-    for _ in range(reps):
-        for name, Z, F, sy in work:
-            times[name].append(_timed(lambda: _rhs_loop(Z, F, k, sy, calls)) / calls)
-    out = {name: _stats(v) for name, v in times.items()}
+    out = interleaved([(name, Z, np.empty_like(Z), sy) for name, Z, sy in cases], k, calls, reps)
     planar_s = out["production_2d_s"]["median"]
     out["ratio_3d_planar_over_planar"] = out["production_3d_planar_s"]["median"] / planar_s
     out["ratio_3d_over_planar"] = out["production_3d_s"]["median"] / planar_s
@@ -152,12 +158,7 @@ def rhs_env_costs(p, Y: np.ndarray, k: int, calls: int, reps: int) -> dict:
         sy = build_system(p.with_(**changes))
         Z = np.vstack([Y, np.zeros((sy.n_acc, Y.shape[1]))])
         work.append((name, Z, np.empty_like(Z), sy))
-        _rhs_loop(Z, work[-1][2], k, sy, 10)
-    times = {name: [] for name, _, _, _ in work}
-    for _ in range(reps):
-        for name, Z, F, sy in work:
-            times[name].append(_timed(lambda: _rhs_loop(Z, F, k, sy, calls)) / calls)
-    out = {name: _stats(v) for name, v in times.items()}
+    out = interleaved(work, k, calls, reps)
     base = out["production_circular_s"]["median"]
     for name in ENV_CASES:
         if name != "production_circular_s":
