@@ -135,7 +135,8 @@ def _com_elements(result) -> tuple[np.ndarray, np.ndarray]:
     return ocf.osculating_semi_major_axis(cr, cv, result.params.mu), ocf.osculating_inclination(cr, cv)
 
 
-def wind_libration(params: TetherParams | None = None, orbits: int = 15, keep_runs: bool = False):
+def wind_libration(params: TetherParams | None = None, orbits: int = 15, samples_per_orbit: int = 256,
+                   keep_runs: bool = False):
     """Drag on an inclined orbit with the air at rest and turning with the Earth, without and with
     J2: a table of one row per case (``docs/model.md`` 16.7).
 
@@ -147,8 +148,11 @@ def wind_libration(params: TetherParams | None = None, orbits: int = 15, keep_ru
         in turn. Started straight along the local vertical (in three columns).
     orbits : int
         Length of the runs in whole periods of the reference orbit (15: 0.96 day at 400 km), so
-        that the elements' periodic parts cancel between the first and the last sample; samples
-        64 per period.
+        that the elements' periodic parts cancel between the first and the last sample.
+    samples_per_orbit : int
+        Output samples per period. The amplitudes are maxima over the samples: at 256 they are
+        within 3e-4 of 1024's (at 64 the J2 rows' pitch moved by 0.005 deg), the decay and the
+        inclination's change (first and last sample) do not depend on it.
     keep_runs : bool
         Also return the runs: (table, {case: result}).
 
@@ -180,7 +184,7 @@ def wind_libration(params: TetherParams | None = None, orbits: int = 15, keep_ru
             label = ("J2, " if j2 else "Kepler, ") + ("air turning" if rot else "air at rest")
             Y = straight_state(p, None)
             initial = (Y, 0) if Y.shape[1] == 3 else (np.column_stack([Y, np.zeros(Y.shape[0])]), 0)
-            r = simulate(p, None, initial=initial, t_end=orbits * T, dt_out=T / 64.0)
+            r = simulate(p, None, initial=initial, t_end=orbits * T, dt_out=T / samples_per_orbit)
             pitch, roll = own_orbit_angles(r)
             a, inc = _com_elements(r)
             pos, _ = r.inertial()
