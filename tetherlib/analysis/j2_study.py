@@ -18,6 +18,7 @@ from ..model.params import TetherParams
 from ..model.simulate import simulate
 from . import dumbbell3d as db
 from .drag_tilt import density_at
+from .orbit_decay import com_state
 
 #: the ISS-like orbit: altitude (m), inclination (deg)
 ISS = {"altitude": 400e3, "inclination": 51.6}
@@ -104,17 +105,15 @@ def j2_libration(params: TetherParams | None = None, S0: float | None = None, t_
     return (pd.DataFrame(rows), runs) if keep_runs else pd.DataFrame(rows)
 
 
-def own_orbit_angles(result) -> tuple[np.ndarray, np.ndarray]:
+def own_orbit_angles(result, state=None) -> tuple[np.ndarray, np.ndarray]:
     """Pitch and roll (rad) of the chord from the subsatellite to the mother in the centre of
-    mass's own orbital frame (X along its radius, Z along its r x v), from the inertial states.
+    mass's own orbital frame (X along its radius, Z along its r x v), from the inertial states
+    (``state``: ``orbit_decay.com_state(result)`` if already made).
 
     Under drag the system leaves the drag-free reference orbit that carries the frame (hundreds
     of kilometres along the track in a day): angles from the frame's axes would then be those of
     its curvature, not the tether's libration."""
-    pos, vel = result.inertial()
-    m = result.masses
-    cr = np.einsum("nic,i->nc", pos, m) / m.sum()
-    cv = np.einsum("nic,i->nc", vel, m) / m.sum()
+    pos, cr, cv = com_state(result) if state is None else state
     ex = cr / np.linalg.norm(cr, axis=-1, keepdims=True)
     h = np.cross(cr, cv)
     ez = h / np.linalg.norm(h, axis=-1, keepdims=True)
@@ -123,16 +122,6 @@ def own_orbit_angles(result) -> tuple[np.ndarray, np.ndarray]:
     d = pos[:, 0] - pos[:, N - 1]
     local = np.stack([np.sum(d * e, axis=-1) for e in (ex, ey, ez)], axis=-1)
     return db.angles_from_positions(local, np.zeros_like(local))
-
-
-def _com_elements(result) -> tuple[np.ndarray, np.ndarray]:
-    """Osculating semi-major axis (m) and inclination (rad) of the centre of mass's orbit."""
-    from . import orbit_closed_forms as ocf
-    pos, vel = result.inertial()
-    m = result.masses
-    cr = np.einsum("nic,i->nc", pos, m) / m.sum()
-    cv = np.einsum("nic,i->nc", vel, m) / m.sum()
-    return ocf.osculating_semi_major_axis(cr, cv, result.params.mu), ocf.osculating_inclination(cr, cv)
 
 
 def wind_libration(params: TetherParams | None = None, orbits: int = 15, samples_per_orbit: int = 256,
@@ -185,17 +174,16 @@ def wind_libration(params: TetherParams | None = None, orbits: int = 15, samples
             Y = straight_state(p, None)
             initial = (Y, 0) if Y.shape[1] == 3 else (np.column_stack([Y, np.zeros(Y.shape[0])]), 0)
             r = simulate(p, None, initial=initial, t_end=orbits * T, dt_out=T / samples_per_orbit)
-            pitch, roll = own_orbit_angles(r)
-            a, inc = _com_elements(r)
-            pos, _ = r.inertial()
-            m = r.masses
-            h = np.linalg.norm(np.einsum("nic,i->nc", pos, m) / m.sum(), axis=-1) - p.r_earth
-            density = float(np.mean(density_at(p, h)))
+            state = com_state(r)
+            pitch, roll = own_orbit_angles(r, state)
+            _, cr, cv = state
+            a, inc = ocf.osculating_semi_major_axis(cr, cv, p.mu), ocf.osculating_inclination(cr, cv)
+            density = float(np.mean(density_at(p, np.linalg.norm(cr, axis=-1) - p.r_earth)))
             decay = float(a[-1] - a[0])
             gauss = np.nan
-            if not j2:
+            if not j2:  # the air at rest turns no plane
                 da, di = ocf.corotating_rates(p, 1.0, 1.0) if rot else (1.0, 0.0)
-                gauss = math.degrees(decay * di / da)
+                gauss = math.degrees(decay * di / da) if rot else 0.0
             rows.append({"case": label, "j2": j2, "corotation": rot, "t_end_s": float(r.t[-1]),
                          "pitch_amplitude_deg": float(np.degrees(np.max(np.abs(pitch)))),
                          "roll_amplitude_deg": float(np.degrees(np.max(np.abs(roll)))),

@@ -19,14 +19,19 @@ from . import orbit_closed_forms as ocf
 from .drag_tilt import density_at
 
 
+def com_state(result: SimulationResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every body's inertial positions (n, M, D) (m) and the centre of mass's inertial position
+    and velocity (n, D) (m, m/s) at every sample."""
+    pos, vel = result.inertial()
+    m = result.masses
+    return pos, np.einsum("nic,i->nc", pos, m) / m.sum(), np.einsum("nic,i->nc", vel, m) / m.sum()
+
+
 def com_semi_major_axis(result: SimulationResult) -> np.ndarray:
     """Osculating semi-major axis (m) of the system's centre of mass at every sample, from its
     inertial position and velocity (``orbit_closed_forms.osculating_semi_major_axis``)."""
-    pos, vel = result.inertial()
-    m = result.masses
-    cm_r = np.einsum("nic,i->nc", pos, m) / m.sum()
-    cm_v = np.einsum("nic,i->nc", vel, m) / m.sum()
-    return ocf.osculating_semi_major_axis(cm_r, cm_v, result.params.mu)
+    _, cr, cv = com_state(result)
+    return ocf.osculating_semi_major_axis(cr, cv, result.params.mu)
 
 
 def ballistic_coefficient(params: TetherParams, crawler: bool = True, tilt: float = 0.0) -> float:
