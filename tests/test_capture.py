@@ -103,11 +103,35 @@ def test_elastic_free_measure_is_the_slide_of_the_right_hand_side():
     assert seen == {cap.FREE_FORWARD, cap.FREE_BACKWARD}  # both ways were tested
 
 
-def test_a_driven_crawler_caught_in_a_fold_says_what_is_not_modelled():
-    """The capture is the free crawler's: a driven one caught in a fold ends the run `stuck`, and
-    the reason says why (a force-driven crawler on the elastic tether, N = 21, does so at 1406 s)."""
+FORCE_FOLD = tl.MAST.with_(n_particles=21, tether="slack", drive_force=0.002)
+
+
+def test_a_force_driven_crawler_in_a_fold_is_captured_and_the_balance_closes():
+    """A thrust of 2 mN drives the crawler into a fold at joint 19 (it ended `stuck` there before
+    the capture took driven crawlers): it is captured, rides the joint for seconds, goes on, and
+    the energy balance with the drive's work and the captures' losses closes (measured 2.5e-10)."""
+    r = tl.simulate(FORCE_FOLD, t_end=1300.0)
+    assert r.end == "t_end"
+    c = r.captures
+    assert len(c) >= 1 and np.all(c["joint"] == 19) and np.all(c["energy_lost"] >= 0.0)
+    assert c["duration"].max() > 1.0  # held by the fold, not let go at once
+    assert r.energy_drift < 1e-8
+    # while captured the crawler is on no string: the drive does no work
+    i, = np.nonzero(r.captured >= 0)
+    assert i.size > 1 and np.ptp(r.drive_work[i[(r.t[i] > c["t"][-1]) & (r.t[i] < c["t"][-1] + c["duration"][-1])]]) == 0.0
+
+
+def test_a_force_driven_crawler_reaches_the_end_body_through_its_folds():
+    r = tl.simulate(FORCE_FOLD, t_end=12000.0)
+    assert r.end == "subsatellite" and "stuck" not in r.stats and len(r.captures) > 10
+
+
+def test_only_a_speed_driven_crawler_caught_in_a_fold_says_what_is_not_modelled():
+    """A speed-driven crawler is never captured (its speed is prescribed, so a crossing always
+    exists); were it caught in a fold, the run would end `stuck` saying why."""
     from tetherlib.model.segments import fold_reason
     free = fold_reason(build_system(tl.MAST.with_(n_particles=6)))
-    driven = fold_reason(build_system(tl.MAST.with_(n_particles=6, drive_force=0.002)))
-    assert free == "it re-crosses the joint at once: caught in a fold"
-    assert driven.startswith(free) and "driven crawler is not captured" in driven
+    forced = fold_reason(build_system(tl.MAST.with_(n_particles=6, drive_force=0.002)))
+    speed = fold_reason(build_system(tl.MAST.with_(n_particles=6, drive_speed=0.3)))
+    assert free == forced == "it re-crosses the joint at once: caught in a fold"
+    assert speed.startswith(free) and "speed-driven crawler is not captured" in speed

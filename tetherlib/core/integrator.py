@@ -215,8 +215,10 @@ def _locate(Fd, Y, k, N, target, a, b, ga, gb, rows, sys):
 
 
 N_SCAN = 16
-#: sigma within ROUND_OFF * Lc of an end of its string is on that end (as ``starting_string``)
-ROUND_OFF = 1e-9
+#: sigma within ROUND_OFF * Lc (5e-10 m on a 50 m string) of an end of its string is on that end:
+#: above the projection's 1e-11 m, and small enough that moving the crawler onto the joint there
+#: books no visible energy (m g times it: 5e-9 J for 1 kg; at 1e-9 the chatter in a fold leaked 1e-5)
+ROUND_OFF = 1e-11
 
 
 @njit(cache=True)
@@ -271,8 +273,88 @@ def _find_event(Fd, Y, k, N, Lc, sig0, rows, sys):
             target = Lc if sb >= Lc else 0.0
             status = EVENT_FORWARD if sb >= Lc else EVENT_BACKWARD
             return status, _locate(Fd, Y, k, N, target, xa, xb, sa - target, sb - target, rows, sys)
+        status, x_hid = _hidden_excursion(Fd, Y, k, N, Lc, xa, sa, xb, rows, sys)
+        if status != REACHED_T_STOP:
+            return status, x_hid
         xa, sa = xb, sb
     return REACHED_T_STOP, 1.0
+
+
+@njit(cache=True)
+def _past_end_before(Fd, Y, k, N, Lc, sig0, x_m, rows, sys):
+    """(EVENT_FORWARD or EVENT_BACKWARD, x) of the crossing before fraction x_m if the crawler is
+    beyond an end of its string there (having begun the step inside it, sigma = sig0), else
+    (REACHED_T_STOP, 1)."""
+    if not (0.0 < sig0 < Lc):
+        return REACHED_T_STOP, 1.0
+    s_m = _dense_sigma(Fd, Y, x_m, k, N, rows, sys)
+    if 0.0 < s_m < Lc:
+        return REACHED_T_STOP, 1.0
+    target = 0.0 if s_m <= 0.0 else Lc
+    status = EVENT_BACKWARD if target == 0.0 else EVENT_FORWARD
+    return status, _locate(Fd, Y, k, N, target, 0.0, x_m, sig0 - target, s_m - target, rows, sys)
+
+
+@njit(cache=True)
+def _dense_rate(Fd, Y, x, k, N):
+    """The sign-carrying rate of sigma on the dense output at fraction x: the crawler's velocity
+    relative to particle k-1 along the chord of string k (m/s times the chord's length, m)."""
+    M = N + 1
+    r = 0.0
+    for c in range(Y.shape[1]):
+        d = _dense_at(Fd, Y, x, k, c) - _dense_at(Fd, Y, x, k - 1, c)
+        r += (_dense_at(Fd, Y, x, M + N, c) - _dense_at(Fd, Y, x, M + k - 1, c)) * d
+    return r
+
+
+@njit(cache=True)
+def _dense_at(Fd, Y, x, i, c):
+    v = 0.0
+    for q in range(6, -1, -1):
+        v += Fd[q, i, c]
+        if (6 - q) % 2 == 0:
+            v *= x
+        else:
+            v *= 1.0 - x
+    return v + Y[i, c]
+
+
+@njit(cache=True)
+def _hidden_excursion(Fd, Y, k, N, Lc, xa, sa, xb, rows, sys):
+    """An excursion past an end of the string and back between two scan points xa < xb at which
+    the crawler is on it (sigma(xa) = sa): where sigma's rate turns from toward an end to away
+    from it, its extremum is found by bisection on the rate and, if beyond the end, the crossing
+    located between xa and it. Returns (EVENT_FORWARD or EVENT_BACKWARD, x) or (REACHED_T_STOP, 1).
+
+    A long step (seconds, while the tether is slack) spans many scan points' worth of the
+    crawler's motion near a fold: a dip of 1e-4 m past a joint inside one sixteenth of it was
+    missed, and the crossing found later with the crawler 6e-5 m beyond the joint, where moving
+    it onto the joint booked m g times that of energy (``test_segments``)."""
+    va = _dense_rate(Fd, Y, xa, k, N)
+    vb = _dense_rate(Fd, Y, xb, k, N)
+    if va < 0.0 < vb:
+        target = 0.0  # toward particle k-1, then away: a minimum inside
+    elif vb < 0.0 < va:
+        target = Lc  # toward particle k, then away: a maximum inside
+    else:
+        return REACHED_T_STOP, 1.0
+    if abs(sa - target) <= ROUND_OFF * Lc:  # the end the step began on: ``_find_event``'s case
+        return REACHED_T_STOP, 1.0
+    a, b = xa, xb
+    for _ in range(60):  # the rate's root: sigma's extremum
+        x = 0.5 * (a + b)
+        if (_dense_rate(Fd, Y, x, k, N) < 0.0) == (va < 0.0):
+            a = x
+        else:
+            b = x
+        if b - a < 1e-15:
+            break
+    x_ext = 0.5 * (a + b)
+    s_ext = _dense_sigma(Fd, Y, x_ext, k, N, rows, sys)
+    if (s_ext > 0.0) if target == 0.0 else (s_ext < Lc):
+        return REACHED_T_STOP, 1.0
+    status = EVENT_BACKWARD if target == 0.0 else EVENT_FORWARD
+    return status, _locate(Fd, Y, k, N, target, xa, x_ext, sa - target, s_ext - target, rows, sys)
 
 
 @njit(cache=True)
@@ -725,6 +807,10 @@ def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, 
                     x_r, j_r = _locate_release(Fd, Y, t, hh, k, sys, tmp, Fmon, x_m)
                     if x_r < x_m:
                         x_m, j_mode, kind = x_r, j_r, _RELEASE
+                if x_m <= 1.0 and status == REACHED_T_STOP and k > 0:
+                    # the crawler past an end of its string at the switch: it reached the joint
+                    # first, in a dip the scan did not see (the switch would leave it beyond it)
+                    status, x_ev = _past_end_before(Fd, Y, k, M - 1, Lc, sig, x_m, rows, sys)
                 if x_m <= 1.0 and (status == REACHED_T_STOP or x_m < x_ev):
                     status, x_ev = _MODE_SWITCH, x_m
                 else:

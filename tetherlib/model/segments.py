@@ -252,9 +252,10 @@ class _Captures:
         self.why = ""
 
     def allowed(self, J: int) -> bool:
-        """A free crawler (a driven one keeps its speed instead) at an interior joint, with a
-        loss ledger to book the capture in."""
-        return self.sys.drive == DRIVE_NONE and self.mon is not None and 0 < J < self.sys.m.shape[0] - 2
+        """A free or force-driven crawler at an interior joint, with a loss ledger to book the
+        capture in. A speed-driven one is never captured: its speed is prescribed, so a crossing
+        always exists (``crossing.speed_crossing``)."""
+        return self.sys.drive != DRIVE_SPEED and self.mon is not None and 0 < J < self.sys.m.shape[0] - 2
 
     def rattles(self, t: float, J: int, forward: bool) -> bool:
         """It crosses joint J back within ``options.RATTLE_TIME`` of crossing it the other way."""
@@ -305,9 +306,9 @@ def monitor_events(mon: np.ndarray | None) -> np.ndarray:
 def fold_reason(sys: System) -> str:
     """Why a crawler caught in a fold ends the run: what is not modelled, in one line."""
     why = "it re-crosses the joint at once: caught in a fold"
-    if sys.drive != DRIVE_NONE:
-        why += ("; a driven crawler is not captured at a joint (the capture is built for the free "
-                "crawler, docs/model.md 14)")
+    if sys.drive == DRIVE_SPEED:
+        why += ("; a speed-driven crawler is not captured at a joint (its speed is prescribed, "
+                "docs/model.md 14)")
     return why
 
 
