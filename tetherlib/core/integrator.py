@@ -170,16 +170,8 @@ def _dense_sigma(Fd, Y, x, k, N, rows, sys):
     # Evaluates only the three bodies that define sigma; rows is a (3, D) scratch array.
     idx = (k - 1, k, N)
     for r in range(3):
-        i = idx[r]
         for c in range(Y.shape[1]):
-            v = 0.0
-            for q in range(6, -1, -1):
-                v += Fd[q, i, c]
-                if (6 - q) % 2 == 0:
-                    v *= x
-                else:
-                    v *= 1.0 - x
-            rows[r, c] = v + Y[i, c]
+            rows[r, c] = _dense_at(Fd, Y, x, idx[r], c)
     return string_coordinate3(rows[0, 0], rows[0, 1], z_of(rows, 0), rows[1, 0], rows[1, 1], z_of(rows, 1),
                               rows[2, 0], rows[2, 1], z_of(rows, 2), sys, k)
 
@@ -309,6 +301,7 @@ def _dense_rate(Fd, Y, x, k, N):
 
 @njit(cache=True)
 def _dense_at(Fd, Y, x, i, c):
+    """Row i, column c of the dense output at fraction x (what ``_dense_eval`` gives there)."""
     v = 0.0
     for q in range(6, -1, -1):
         v += Fd[q, i, c]
