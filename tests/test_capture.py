@@ -110,15 +110,17 @@ def test_a_force_driven_crawler_in_a_fold_is_captured_and_the_balance_closes():
     """A thrust of 2 mN drives the crawler into a fold at joint 19 (it ended `stuck` there before
     the capture took driven crawlers): it is captured, rides the joint for seconds, goes on, and
     the energy balance with the drive's work and the captures' losses closes (measured 2.5e-10)."""
-    r = tl.simulate(FORCE_FOLD, t_end=1300.0)
+    r = tl.simulate(FORCE_FOLD, t_end=1300.0, dt_out=1.0)  # samples inside the 13 s capture
     assert r.end == "t_end"
     c = r.captures
     assert len(c) >= 1 and np.all(c["joint"] == 19) and np.all(c["energy_lost"] >= 0.0)
     assert c["duration"].max() > 1.0  # held by the fold, not let go at once
     assert r.energy_drift < 1e-8
     # while captured the crawler is on no string: the drive does no work
-    i, = np.nonzero(r.captured >= 0)
-    assert i.size > 1 and np.ptp(r.drive_work[i[(r.t[i] > c["t"][-1]) & (r.t[i] < c["t"][-1] + c["duration"][-1])]]) == 0.0
+    t0, dt = c["t"][-1], c["duration"][-1]
+    held = (r.captured >= 0) & (r.t > t0) & (r.t < t0 + dt)
+    assert held.sum() > 5 and np.ptp(r.drive_work[held]) == 0.0
+    assert np.ptp(r.drive_work[(r.t > t0 + dt) & (r.t < t0 + dt + 20.0)]) > 0.0  # and works again after
 
 
 def test_a_force_driven_crawler_reaches_the_end_body_through_its_folds():

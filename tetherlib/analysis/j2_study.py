@@ -180,10 +180,12 @@ def wind_libration(params: TetherParams | None = None, orbits: int = 15, samples
             a, inc = ocf.osculating_semi_major_axis(cr, cv, p.mu), ocf.osculating_inclination(cr, cv)
             density = float(np.mean(density_at(p, np.linalg.norm(cr, axis=-1) - p.r_earth)))
             decay = float(a[-1] - a[0])
-            gauss = np.nan
-            if not j2:  # the air at rest turns no plane
-                da, di = ocf.corotating_rates(p, 1.0, 1.0) if rot else (1.0, 0.0)
-                gauss = math.degrees(decay * di / da) if rot else 0.0
+            gauss = np.nan  # (no Gauss column with J2)
+            if not j2 and not rot:  # the air at rest turns no plane
+                gauss = 0.0
+            elif not j2:
+                da, di = ocf.corotating_rates(p, 1.0, 1.0)
+                gauss = math.degrees(decay * di / da)
             rows.append({"case": label, "j2": j2, "corotation": rot, "t_end_s": float(r.t[-1]),
                          "pitch_amplitude_deg": float(np.degrees(np.max(np.abs(pitch)))),
                          "roll_amplitude_deg": float(np.degrees(np.max(np.abs(roll)))),
