@@ -173,7 +173,7 @@ def _brute_roots(a, l0, beta, gmax):
     """Every g >= 0 with g = |l0 + a beta g| (f = a g), by a fine scan and brentq."""
     h = lambda g: g - float(np.linalg.norm(l0 + a * beta * g))
     gs = np.linspace(0.0, gmax, 20001)
-    hs = np.array([h(g) for g in gs])
+    hs = gs - np.linalg.norm(l0[None, :] + a * beta[None, :] * gs[:, None], axis=1)  # h on the whole scan
     out = [gs[i] for i in range(gs.size) if hs[i] == 0.0]
     for i in np.nonzero(np.sign(hs[:-1]) * np.sign(hs[1:]) < 0)[0]:
         out.append(brentq(h, gs[i], gs[i + 1], xtol=1e-15, rtol=1e-15))

@@ -101,11 +101,16 @@ def test_tether_with_crawler_conserves_the_inertial_energy_and_polar_angular_mom
 
 @pytest.mark.parametrize("tether", ["elastic", "slack"])
 def test_the_other_tether_models_close_their_balance_with_j2(tether):
-    # the elastic tether's strain energy and damping, the slack tether's impacts, booked as without J2
-    p = tl.MAST.with_(n_particles=21, tether=tether, j2=True, **ISS)
+    # the elastic tether's strain energy and damping, the slack tether's impacts, booked as without J2.
+    # The elastic one at EA = 2e3 N: its axial mode 5x slower than at the default 5e4 N, so 5x fewer
+    # steps (34 s instead of 212 s); it stores 25x the strain energy and goes slack in this run
+    changes = {"axial_stiffness": 2e3} if tether == "elastic" else {}
+    p = tl.MAST.with_(n_particles=21, tether=tether, j2=True, **ISS, **changes)
     r = tl.simulate(p, 650.0, t_end=3000.0, dt_out=20.0)
     assert r.dims == 3 and r.n_crossings >= 1
-    assert r.energy_drift < 5e-8, r.energy_drift  # measured 2.2e-8 (elastic), 6.1e-9 (slack)
+    if tether == "elastic":
+        assert r.slack_flags.any() and not r.slack_flags.all()
+    assert r.energy_drift < 5e-8, r.energy_drift  # measured 2.0e-8 (elastic), 6.1e-9 (slack)
     assert r.angular_momentum_drift < 5e-8, r.angular_momentum_drift
 
 

@@ -20,7 +20,7 @@ from nbclient.output_widget import OutputWidget
 
 from tetherlib.views import HINT
 
-REPEATS = 30  #: builds of each explorer function
+REPEATS = 10  #: builds of each explorer function: every figure kind (at most 6) and two redraws each
 TIMEOUT = 60  #: s per explorer cell; a missed reply would show as a lag of this size
 
 SETUP = """\
