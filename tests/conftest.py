@@ -18,18 +18,17 @@ def counted(monkeypatch):
     return calls
 
 
-def _sigint_at_its_default():
+@pytest.fixture(scope="session", autouse=True)
+def sigint_as_in_a_terminal():
+    """Ctrl-C as a terminal's foreground job sees it, in this process and every child it starts.
+
+    A shell starts its background jobs (``make test &``, ``nohup``) with SIGINT ignored, and an
+    ignored signal stays ignored through fork and exec: the tests that send SIGINT to a child (the
+    CLI's and the app's Ctrl-C paths) would see it run on. A handled signal is reset to its default
+    by exec, so installing Python's handler here gives every child the default back.
+    """
     import signal
 
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-@pytest.fixture()
-def foreground():
-    """``preexec_fn`` for a child that must see Ctrl-C as a terminal's foreground job does.
-
-    A shell starts its background jobs (``make test &``, ``nohup``) with SIGINT ignored, their
-    children inherit that and Python then never raises KeyboardInterrupt: a test of the Ctrl-C
-    path would see the run finish instead. The child gets SIGINT's default back before it starts.
-    """
-    return _sigint_at_its_default
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield

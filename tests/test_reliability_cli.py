@@ -171,12 +171,12 @@ def test_interrupt_keeps_the_partial_result(capsys, monkeypatch, tmp_path, short
     assert "give --out" in capsys.readouterr().err
 
 
-def test_ctrl_c_in_a_real_run_exits_130_and_saves(tmp_path, short_run, foreground):
+def test_ctrl_c_in_a_real_run_exits_130_and_saves(tmp_path, short_run):
     # short_run has compiled the kernels into numba's cache: the child only loads them (a Ctrl-C
     # inside llvmlite's compile callback is swallowed by ctypes, out of tetherlib's reach)
     out = tmp_path / "sub" / "part.npz"
     cmd = [sys.executable, "-m", "tetherlib", "simulate", "--s0", "600", "--particles", "1001", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=foreground)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     ps = psutil.Process(proc.pid)
     deadline = time.time() + 60
     while ps.cpu_times().user < 3.0 and time.time() < deadline:  # well past the imports: simulating
@@ -189,17 +189,16 @@ def test_ctrl_c_in_a_real_run_exits_130_and_saves(tmp_path, short_run, foregroun
     assert part.end == "interrupted" and 0.0 < part.t_final < 20000.0
 
 
-def test_ctrl_c_while_the_package_imports_exits_130(tmp_path, foreground):
+def test_ctrl_c_while_the_package_imports_exits_130(tmp_path):
     # a stand-in numba whose import is interrupted, as a Ctrl-C during `import tetherlib` would be
     fake = tmp_path / "numba"
     fake.mkdir()
     (fake / "__init__.py").write_text("import os, signal, time\nos.kill(os.getpid(), signal.SIGINT)\ntime.sleep(5)\n")
     env = dict(os.environ, PYTHONPATH=str(tmp_path))
     p = subprocess.run([sys.executable, "-m", "tetherlib", "simulate", "--s0", "600"], env=env,
-                       capture_output=True, text=True, timeout=60, preexec_fn=foreground)
+                       capture_output=True, text=True, timeout=60)
     assert p.returncode == 130 and p.stderr == "tetherlib: interrupted\n", p.stderr
-    q = subprocess.run([sys.executable, "-c", "import tetherlib"], env=env, capture_output=True, text=True, timeout=60,
-                       preexec_fn=foreground)
+    q = subprocess.run([sys.executable, "-c", "import tetherlib"], env=env, capture_output=True, text=True, timeout=60)
     assert q.returncode != 0 and "KeyboardInterrupt" in q.stderr  # from Python it stays an exception
 
 

@@ -58,12 +58,12 @@ def test_resume_skips_finished(tmp_path):
     _check_physics(table)
 
 
-def test_interrupted_cli_resumes(tmp_path, foreground):
+def test_interrupted_cli_resumes(tmp_path):
     out = tmp_path / "cli.jsonl"
     cmd = [sys.executable, "-m", "tetherlib", "sweep", "--s0", "560:640:9", "--particles", "6,21",
            "--workers", "1", "--out", str(out), "--no-progress"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True, preexec_fn=foreground)
+                            start_new_session=True)
     deadline = time.time() + 120
     while time.time() < deadline and len(read_records(out)) < 2:
         time.sleep(0.2)

@@ -49,17 +49,11 @@ def wait_listening(port: int, proc: subprocess.Popen, log: Path, timeout: float 
     pytest.fail(f"nothing listens on 127.0.0.1:{port} after {timeout:.0f} s:\n{log.read_text()[-3000:]}")
 
 
-def _sigint_at_its_default() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def start(cmd: list[str], log: Path, **kwargs) -> subprocess.Popen:
-    """Start ``cmd`` in a new process group, output to ``log``, with SIGINT at its default: a
-    background job's children inherit it ignored, and the app's Ctrl-C test would then see the
-    server killed after its timeout instead of stopping (the ``foreground`` fixture of the tests)."""
+    """Start ``cmd`` in a new process group, output to ``log``."""
     out = open(log, "wb")  # noqa: SIM115 -- closed by stop()
     proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            start_new_session=True, preexec_fn=_sigint_at_its_default, **kwargs)
+                            start_new_session=True, **kwargs)
     proc.log_file = out
     return proc
 
