@@ -12,7 +12,11 @@ The notebooks of ``SLOW_NOTEBOOKS`` are marked ``slow`` (as the slowest unit tes
 slow"``), ``make test-all`` (what CI runs, ``.ci/run``) and a bare ``pytest`` run them.
 """
 import os
+import shutil
+import tempfile
+import uuid
 
+import nbval.kernel
 import pytest
 
 from tetherlib.analysis import stored_runs
@@ -24,6 +28,33 @@ ROUNDOFF = "1e-12"
 #: notebooks whose nbval check is marked ``slow`` (measured 2026-12-18: nb 12 187 s and nb 14 53 s with
 #: their stored runs, 428 s and ~280 s before; nb 16's drag runs ~110 s)
 SLOW_NOTEBOOKS = ("12_slack_tether.ipynb", "14_late_phase.ipynb", "16_orbit_and_drag.ipynb")
+
+
+class SocketKernelManager(nbval.kernel.KernelManager):
+    """nbval's kernel manager on Unix sockets in this worker's own folder instead of TCP ports:
+    jupyter_client picks TCP ports by binding port 0 and letting go, so a kernel started at the
+    same moment by the other test worker can be handed the same port and die before it replies
+    ("Address already in use"; seen in CI). The kernels of ``tetherlib reproduce`` and of the tests
+    use :func:`tetherlib.apps.reproduce.kernel_sockets` for the same reason."""
+
+    folder = None  #: set by :func:`pytest_configure`; a socket path must stay under ~100 bytes
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("transport", "ipc")
+        kwargs.setdefault("ip", os.path.join(self.folder, uuid.uuid4().hex[:12]))
+        super().__init__(**kwargs)
+
+
+def pytest_configure(config):
+    if os.name == "posix":
+        SocketKernelManager.folder = tempfile.mkdtemp(prefix="tlk-")
+        # nbval.kernel.start_new_kernel looks the class up in its module when a notebook starts
+        nbval.kernel.KernelManager = SocketKernelManager
+
+
+def pytest_unconfigure(config):
+    if SocketKernelManager.folder is not None:
+        shutil.rmtree(SocketKernelManager.folder, ignore_errors=True)
 
 
 def pytest_collection_modifyitems(config, items):

@@ -1,6 +1,7 @@
 """``python -m tetherlib reproduce``: parameters reach the notebooks that have them, figures are
 collected, the site is built, failures give a non-zero status. Runs on two tiny notebooks."""
 import json
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -115,6 +116,8 @@ def test_two_workers_give_the_files_and_table_of_one(folder, tmp_path, capsys):
                      "--jobs", str(jobs)]) == 1
         printed = capsys.readouterr()
         assert "c_fails.ipynb: FAILED: ValueError: x is 1.0, not 2 in cell 2 ('y = 2')" in printed.out + printed.err
+        assert [li for li in (printed.out + printed.err).splitlines() if ": FAILED:" in li] == \
+            ["c_fails.ipynb: FAILED: ValueError: x is 1.0, not 2 in cell 2 ('y = 2')"]
         table = [li.split()[0] for li in printed.out.splitlines() if li.endswith(" s") is False and ".ipynb" in li
                  and "FAILED:" not in li]
         assert table == ["a_with_fig_dir.ipynb", "b_png_param.ipynb", "c_fails.ipynb"]
@@ -128,6 +131,32 @@ def test_two_workers_give_the_files_and_table_of_one(folder, tmp_path, capsys):
         assert texts[0] == texts[1] and any("S0 =" in t for t in texts[0])
     assert list(json.loads((outs[2] / "timings.json").read_text())) == ["a_with_fig_dir.ipynb", "b_png_param.ipynb",
                                                                          "c_fails.ipynb"]
+
+
+KERNEL_SOCKETS = """
+from ipykernel.kernelapp import IPKernelApp
+app = IPKernelApp.instance()
+print(app.transport, app.ip)
+"""
+
+
+@pytest.mark.parametrize("where", ["out", "inplace"])
+def test_the_kernels_listen_on_sockets_of_their_own(tmp_path, capsys, where):
+    """The kernels reproduce starts (papermill, and nbclient for --inplace) listen on Unix sockets
+    in a fresh folder, not on TCP ports that a kernel started at the same moment by another process
+    can be handed too (CI, --jobs 2: a kernel died with "Address already in use"); the folder is
+    removed after the run."""
+    d = tmp_path / "nbs"
+    d.mkdir()
+    _notebook(d / "k.ipynb", "x = 1.0", KERNEL_SOCKETS)
+    args = ["--inplace"] if where == "inplace" else ["--out", str(tmp_path / "o"), "--no-site"]
+    assert main(["reproduce", "--notebooks", str(d), "--jobs", "1", *args]) == 0
+    capsys.readouterr()
+    executed = d / "k.ipynb" if where == "inplace" else tmp_path / "o" / "notebooks" / "k.ipynb"
+    printed = "".join(o.get("text", "") for o in nbformat.read(executed, as_version=4).cells[-1].outputs)
+    transport, ip = printed.split()
+    assert transport == "ipc", printed
+    assert ip.startswith("/") and not Path(ip).parent.exists(), printed
 
 
 def test_the_longest_notebook_starts_first(folder, tmp_path):

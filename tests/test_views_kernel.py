@@ -18,6 +18,7 @@ import pytest
 from nbclient import NotebookClient
 from nbclient.output_widget import OutputWidget
 
+from tetherlib.apps.reproduce import kernel_sockets
 from tetherlib.views import HINT
 
 REPEATS = 10  #: builds of each explorer function: every figure kind (at most 6) and two redraws each
@@ -92,18 +93,20 @@ def executed(monkeypatch_module):
 
     monkeypatch_module.setattr(OutputWidget, "send", counting_send)
     nb, names = _notebook()
-    client = Recorder(nb, kernel_name="python3", record_timing=True,
-                      timeout_func=lambda cell: 600 if cell is nb.cells[0] else TIMEOUT)
+    # Unix sockets, not TCP ports that a kernel of the other test worker can be handed too
+    with kernel_sockets() as sockets:
+        client = Recorder(nb, kernel_name="python3", record_timing=True, config=sockets,
+                          timeout_func=lambda cell: 600 if cell is nb.cells[0] else TIMEOUT)
 
-    def executing(cell, cell_index):
-        client.current_cell_index = cell_index
+        def executing(cell, cell_index):
+            client.current_cell_index = cell_index
 
-    def executed(cell, cell_index, execute_reply):
-        client.picked_up[cell_index] = time.time()
+        def executed(cell, cell_index, execute_reply):
+            client.picked_up[cell_index] = time.time()
 
-    client.on_cell_execute, client.on_cell_executed = executing, executed
-    t0 = time.perf_counter()
-    client.execute()
+        client.on_cell_execute, client.on_cell_executed = executing, executed
+        t0 = time.perf_counter()
+        client.execute()
     return nb, names, client, sends, time.perf_counter() - t0
 
 

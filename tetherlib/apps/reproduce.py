@@ -31,6 +31,7 @@ import math
 import os
 import shutil
 import sys
+import tempfile
 import time
 from datetime import datetime
 from pathlib import Path
@@ -212,6 +213,26 @@ def _pngs_named(path: Path, params: dict, cwd: Path) -> list[Path]:
     return out
 
 
+@contextlib.contextmanager
+def kernel_sockets():
+    """A traitlets ``Config`` for the kernels started meanwhile: Unix sockets in a folder of their
+    own instead of TCP ports (POSIX; elsewhere jupyter_client's defaults).
+
+    jupyter_client picks a kernel's five TCP ports by binding port 0 and letting go; another process
+    that starts a kernel at the same moment (the second worker of ``--jobs 2``, a test worker running
+    nbval) can be handed the same port, and the kernel then dies before it replies ("Address already
+    in use"; seen in CI). A socket path in a fresh folder cannot be taken by anyone else.
+    """
+    from traitlets.config import Config
+
+    if os.name != "posix":
+        yield Config()
+        return
+    # short prefix: a Unix socket path must stay under ~100 bytes
+    with tempfile.TemporaryDirectory(prefix="tlk-") as folder:
+        yield Config({"KernelManager": {"transport": "ipc", "ip": os.path.join(folder, "k")}})
+
+
 def execute_inplace(path: Path, timeout: float) -> None:
     """Run ``path`` from its folder and write it back with its outputs: no widget state, and each
     widget view replaced by the explorer's hint (a stored view could only show an error)."""
@@ -221,8 +242,9 @@ def execute_inplace(path: Path, timeout: float) -> None:
     from ..views.explorer import hint_only  # matplotlib and ipywidgets: only when executing
 
     nb = nbformat.read(path, as_version=4)
-    NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    with kernel_sockets() as config:
+        NotebookClient(nb, timeout=timeout, kernel_name="python3", config=config,
+                       resources={"metadata": {"path": str(path.parent)}}).execute()
     hint_only(nb)
     nbformat.write(nb, path)
 
@@ -286,8 +308,10 @@ def _execute_one(job: tuple) -> tuple:
         else:
             import papermill
 
-            papermill.execute_notebook(str(path), str(target), parameters=params, cwd=str(path.parent),
-                                       kernel_name="python3", progress_bar=False, execution_timeout=timeout)
+            with kernel_sockets() as config:
+                papermill.execute_notebook(str(path), str(target), parameters=params, cwd=str(path.parent),
+                                           kernel_name="python3", progress_bar=False, execution_timeout=timeout,
+                                           config=config)
     except Exception as err:  # noqa: BLE001 -- papermill raises its own types; reported, the others go on
         error = failure(err, path)
     return path.name, time.perf_counter() - t0, error
