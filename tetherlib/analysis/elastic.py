@@ -67,21 +67,28 @@ def statics(params: TetherParams) -> dict:
 # -- the rigid limit ------------------------------------------------------------------------
 
 def rigid_limit(params: TetherParams, S0: float, EA_values, t_end: float, dt_out: float = 10.0,
-                **kwargs) -> np.ndarray:
+                stored: bool = False, **kwargs) -> np.ndarray:
     """How far the elastic crawler track s(t) is from the rigid one, for each EA (N).
 
     ``params`` is the elastic system (its EA is replaced); both runs share the output grid.
     Returns a structured array: EA, t_first_crossing (s, the rigid run's; NaN if none before
     t_end), ds_before (m, max |s_el - s_rig| before that crossing), ds_all (m, over the whole
-    run), n_crossings (elastic), steps and wall_time (s) of the elastic run. The elastic runs go
-    through the run cache when it is on (:mod:`tetherlib.analysis.run_cache`).
+    run), n_crossings (elastic), steps and wall_time (s) of the elastic run (the stored run's
+    when it is loaded). The elastic runs go through the run cache when it is on
+    (:mod:`tetherlib.analysis.run_cache`); ``stored=True``: from the repository's stored runs when
+    they are on and hold them (:func:`run`; the stiffest take the longest: the step goes like
+    1 / sqrt(EA)).
     """
     rigid = simulate(rigid_counterpart(params), S0, t_end=t_end, dt_out=dt_out)
     t_cross = float(rigid.crossings["t"][0]) if rigid.n_crossings else math.nan
     rows = []
     for EA in EA_values:
         p, kw = params.with_(axial_stiffness=float(EA)), {"t_end": t_end, "dt_out": dt_out, **kwargs}
-        el = run_cache.cached(lambda: simulate(p, S0, **kw), p, S0, kw)[0]  # (the run cache when on)
+
+        def make(p=p, kw=kw):
+            return run_cache.cached(lambda: simulate(p, S0, **kw), p, S0, kw)[0]  # (the run cache when on)
+
+        el = stored_runs.stored(make, p, S0, kw)[0] if stored else make()
         grid_r, grid_e = ~rigid.is_event, ~el.is_event
         n = min(grid_r.sum(), grid_e.sum())
         t = rigid.t[grid_r][:n]
