@@ -105,22 +105,42 @@ def test_every_stored_run_is_named_by_what_it_is(path):
         assert stored_runs.key(*rebuilt) == path.stem
 
 
+def _shortest_stored(goes_slack: bool):
+    """(path, params, S0, kwargs, stored result) of the shortest stored run without array keywords
+    whose strings go slack (or never do), by the wall time it took; None when there is none."""
+    best = None
+    for p in STORED:
+        meta = json.loads(p.read_text())
+        rebuilt = _rebuilt(meta)
+        if rebuilt is None or not p.with_suffix(".npz").is_file():
+            continue
+        if best is not None and meta["wall_time_s"] >= best[0]:
+            continue
+        old = tl.SimulationResult.load(p.with_suffix(".npz"))
+        if (old.slack()["first_time"] is not None) == goes_slack:
+            best = (meta["wall_time_s"], p, *rebuilt, old)
+    return None if best is None else best[1:]
+
+
 @pytest.mark.slow
-def test_the_code_still_makes_a_stored_run(monkeypatch):
+@pytest.mark.parametrize("goes_slack", [True, False], ids=["goes slack", "stays taut"])
+def test_the_code_still_makes_a_stored_run(monkeypatch, goes_slack):
     """The shortest stored run without array keywords, made again, against its file: every body to
     1e-9 m until the first string goes slack (after it the motion is chaotic: another CPU's last
-    bits grow into visible differences, so later times are a sample and not compared)."""
+    bits grow into visible differences, so later times are a sample and not compared), or over the
+    whole run for one whose strings stay taut (notebook 12's rigid limit)."""
     monkeypatch.delenv("TETHERLIB_ROUNDOFF", raising=False)
-    candidates = [(json.loads(p.read_text()), p) for p in STORED]
-    candidates = [(m["wall_time_s"], p, _rebuilt(m)) for m, p in candidates
-                  if _rebuilt(m) is not None and p.with_suffix(".npz").is_file()]
-    assert candidates, "no stored run can be rebuilt from its file"
-    _, path, (params, S0, kwargs) = min(candidates, key=lambda c: c[0])
-    old = tl.SimulationResult.load(path.with_suffix(".npz"))
+    found = _shortest_stored(goes_slack)
+    assert found is not None, f"no stored run that {'goes slack' if goes_slack else 'stays taut'} can be rebuilt"
+    path, params, S0, kwargs, old = found
     new = tl.simulate(params, S0, **kwargs)
     t_slack = old.slack()["first_time"]
-    assert t_slack is not None and t_slack > 100.0
-    assert new.slack()["first_time"] == pytest.approx(t_slack, abs=1e-6)
+    if goes_slack:
+        assert t_slack > 100.0
+        assert new.slack()["first_time"] == pytest.approx(t_slack, abs=1e-6)
+    else:
+        assert new.slack()["first_time"] is None and new.end == old.end
+        t_slack = math.inf
     ga, gb = ~old.is_event & (old.t < t_slack), ~new.is_event & (new.t < t_slack)
     assert np.array_equal(old.t[ga], new.t[gb])
     assert float(np.max(np.abs(old.positions[ga] - new.positions[gb]))) < 1e-9
