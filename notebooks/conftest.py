@@ -25,8 +25,9 @@ from tetherlib.model.roundoff import ENV
 #: the relative perturbation of every run in a notebook under test
 ROUNDOFF = "1e-12"
 
-#: notebooks whose nbval check is marked ``slow`` (measured 2026-12-18: nb 12 187 s and nb 14 53 s with
-#: their stored runs, 428 s and ~280 s before; nb 16's drag runs ~110 s)
+#: notebooks whose nbval check is marked ``slow`` (measured 2026-12-24 with their stored runs: nb 12 ~25 s,
+#: nb 14 53 s, nb 16 ~25 s; nb 12 187 s and nb 16 ~110 s before more of their runs were stored; together
+#: they would take make test past its 450 s)
 SLOW_NOTEBOOKS = ("12_slack_tether.ipynb", "14_late_phase.ipynb", "16_orbit_and_drag.ipynb")
 
 
