@@ -115,7 +115,7 @@ def test_two_workers_give_the_files_and_table_of_one(folder, tmp_path, capsys):
         assert main(["reproduce", "--notebooks", str(folder), "--out", str(out), "--no-site",
                      "--jobs", str(jobs)]) == 1
         printed = capsys.readouterr()
-        assert "c_fails.ipynb: FAILED: ValueError: x is 1.0, not 2 in cell 2 ('y = 2')" in printed.out + printed.err
+        # the one notebook meant to fail, with its cell, and no other (a kernel that died at start-up did)
         assert [li for li in (printed.out + printed.err).splitlines() if ": FAILED:" in li] == \
             ["c_fails.ipynb: FAILED: ValueError: x is 1.0, not 2 in cell 2 ('y = 2')"]
         table = [li.split()[0] for li in printed.out.splitlines() if li.endswith(" s") is False and ".ipynb" in li

@@ -31,13 +31,18 @@ def run(params: TetherParams, S0, stored: bool = False, **kwargs) -> tuple[Simul
     ``stored=True``: a run too slow for every ``make reproduce``, loaded from the repository's
     stored runs when they are on and hold it (:mod:`tetherlib.analysis.stored_runs`).
     """
+    try:
+        return _made(params, S0, stored, kwargs), ""
+    except SimulationError as err:
+        return err.result, str(err).split(";")[0]
+
+
+def _made(params: TetherParams, S0, stored: bool, kwargs: dict) -> SimulationResult:
+    """``simulate(params, S0, **kwargs)`` through the run cache, or (``stored``) its stored copy."""
     def make():
         return run_cache.cached(lambda: simulate(params, S0, **kwargs), params, S0, kwargs)[0]
 
-    try:
-        return (stored_runs.stored(make, params, S0, kwargs)[0] if stored else make()), ""
-    except SimulationError as err:
-        return err.result, str(err).split(";")[0]
+    return stored_runs.stored(make, params, S0, kwargs)[0] if stored else make()
 
 
 # -- statics --------------------------------------------------------------------------------
@@ -84,11 +89,7 @@ def rigid_limit(params: TetherParams, S0: float, EA_values, t_end: float, dt_out
     rows = []
     for EA in EA_values:
         p, kw = params.with_(axial_stiffness=float(EA)), {"t_end": t_end, "dt_out": dt_out, **kwargs}
-
-        def make(p=p, kw=kw):
-            return run_cache.cached(lambda: simulate(p, S0, **kw), p, S0, kw)[0]  # (the run cache when on)
-
-        el = stored_runs.stored(make, p, S0, kw)[0] if stored else make()
+        el = _made(p, S0, stored, kw)  # a failure raises here, as the rigid run's does
         grid_r, grid_e = ~rigid.is_event, ~el.is_event
         n = min(grid_r.sum(), grid_e.sum())
         t = rigid.t[grid_r][:n]
