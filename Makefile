@@ -11,13 +11,17 @@
 #   make app           the explorer as a web app on 127.0.0.1 (APP_ARGS="--port 8866 --no-browser")
 #   make notebooks     re-execute the notebooks in place (their stored outputs)
 #   make parameters    rewrite docs/parameters.md from the parameters' declaration (tetherlib/model/declare.py)
+#   make compile       numba's one-time compile of the kernels on both cores (the targets above start with it)
 PY := .venv/bin/python
 # nbval options and test paths are in pyproject.toml; xdist must keep a notebook on one worker
 PYTEST_ARGS := -n 2 --dist loadfile
 
-.PHONY: reproduce test test-all test-slow test-browser app notebooks venv docs parameters
+.PHONY: compile reproduce test test-all test-slow test-browser app notebooks venv docs parameters
 
+# `compile` first: numba's one-time compile of a fresh clone on both cores (tetherlib/apps/precompile.py;
+# a second or two once the kernels are cached)
 reproduce: $(PY)
+	$(PY) -m tetherlib compile
 	$(PY) -m tetherlib reproduce --out results/
 
 # Sphinx + myst-nb, warnings as errors, every local link checked (tetherlib/apps/site.py)
@@ -27,9 +31,11 @@ docs: $(PY)
 # the tests marked slow (pyproject.toml; notebooks/conftest.py SLOW_NOTEBOOKS) are left out here
 test: $(PY)
 	.venv/bin/lint-imports
+	$(PY) -m tetherlib compile
 	$(PY) -m pytest $(PYTEST_ARGS) -m "not slow"
 
 test-slow: $(PY)
+	$(PY) -m tetherlib compile
 	$(PY) -m pytest $(PYTEST_ARGS) -m slow
 
 # every test, the one command CI runs (.ci/run): layers, unit tests and nbval (slow ones included),
@@ -51,12 +57,16 @@ app: $(PY)
 
 # re-execute the notebooks in place, so the stored outputs match the code
 notebooks: $(PY)
+	$(PY) -m tetherlib compile
 	$(PY) -m tetherlib reproduce --inplace
 
 parameters: $(PY)
 	$(PY) -m tetherlib params --write docs/parameters.md
 
 venv: $(PY)
+
+compile: $(PY)
+	$(PY) -m tetherlib compile
 
 # created only when missing; delete .venv to rebuild it from environment.txt
 $(PY):

@@ -36,6 +36,7 @@ EXTERNAL = {
     "sweep": ("tetherlib.apps.sweep_cli", "run a grid of cases (S0, N, ...) on a process pool or Dask"),
     "ensemble": ("tetherlib.apps.ensemble_cli", "twin runs with tiny perturbations of the start: arrival "
                  "distributions"),
+    "compile": ("tetherlib.apps.precompile", "compile the numba kernels ahead of the first run, on two processes"),
     "params": ("tetherlib.apps.params_cli", "print, write or check the parameter table (docs/parameters.md)"),
 }
 
@@ -44,7 +45,7 @@ PARAM_FLAGS = {p.name: (p.flag, p.help) for p in PARAMS}
 
 #: the top-level help's description (plain text: argparse prints it as it is)
 DESCRIPTION = ("tetherlib: a flexible space tether with a crawler mass (Fujii et al.). Sub-commands: "
-               "simulate, app, bench, reproduce, sweep, ensemble, params; 'python -m tetherlib COMMAND --help' "
+               "simulate, app, bench, docs, reproduce, sweep, ensemble, compile, params; 'python -m tetherlib COMMAND --help' "
                "for each.")
 
 
