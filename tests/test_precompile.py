@@ -114,3 +114,12 @@ def test_the_manifest_is_what_the_runs_compile(tmp_path):
     assert not stale and not missing, (
         f"tetherlib/apps/kernels.manifest.json is out of date ({len(stale)} entries the runs no longer compile, "
         f"{len(missing)} it lacks): run 'python -m tetherlib compile --record'")
+
+
+def test_nothing_compiled_ahead_where_numba_cannot_cache(monkeypatch):
+    from numba.core.caching import NullCache
+
+    first = pc._resolve(INFO["kernels"][0], pc._arg_types(INFO)[0])[0]
+    monkeypatch.setattr(first, "_cache", NullCache())
+    stats = pc.compile_kernels(jobs=2)
+    assert "numba cannot write its cache here" in stats["note"] and "kernels" not in stats

@@ -115,6 +115,9 @@ def compile_kernels(jobs: int = 2, manifest: Path = MANIFEST) -> dict:
     if info.get("numba") != numba.__version__:
         return {"note": f"nothing compiled ahead: {manifest} was recorded with numba {info.get('numba')}, "
                         f"this is {numba.__version__}; the kernels compile when a run first calls them"}
+    if _cannot_cache(info):
+        return {"note": "nothing compiled ahead: numba cannot write its cache here (a read-only install? "
+                        "NUMBA_CACHE_DIR names a writable folder); the kernels compile when a run first calls them"}
     t0 = time.perf_counter()
     children = [subprocess.Popen([sys.executable, "-m", __name__, "--child", way, str(manifest)],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -132,6 +135,18 @@ def compile_kernels(jobs: int = 2, manifest: Path = MANIFEST) -> dict:
     parts = [json.loads(out.strip().splitlines()[-1]) for out, _ in outs]
     return {"kernels": len(info["kernels"]), "compiled": sum(p["compiled"] for p in parts),
             "skipped": max(p["skipped"] for p in parts), "wall_s": time.perf_counter() - t0, "jobs": jobs}
+
+
+def _cannot_cache(info: dict) -> bool:
+    """Whether numba has nowhere to write the kernels' cache (then compiling ahead would be lost)."""
+    for entry in info["kernels"]:
+        module, _, name = entry["kernel"].rpartition(".")
+        try:
+            cache = getattr(importlib.import_module(module), name)._cache
+        except (ImportError, AttributeError, ValueError):
+            continue
+        return type(cache).__name__ == "NullCache"
+    return False
 
 
 def _entries(info: dict, way: str) -> list[int]:
