@@ -5,11 +5,12 @@ A fresh clone compiles some 200 kernels before its first run (about 3 minutes on
 process). numba compiles one function at a time, callees first, in the process that first calls
 it, so two processes starting at once (two pytest workers, two notebooks of ``make reproduce``)
 both compile the same kernels. ``compile`` splits that work instead. ``kernels.manifest.json``
-lists the kernels that a rigid and an elastic run compile, each with its argument types, in the
-order numba compiled them (callees first); one process compiles the list from the front, the
-other from the back (every kernel but the roots), and each loads from numba's on-disk cache what
-the other has already written, so that they meet in the middle. The machine code and the numbers
-it gives are numba's usual ones: the manifest only says what to compile, and in which order.
+lists the kernels that a rigid, a driven and an elastic run compile, each with its argument
+types, in the order numba compiled them (callees first); one process compiles the list from the
+front, the other from the back (every kernel but the roots), and each loads from numba's on-disk
+cache what the other has already written, so that they meet in the middle. The machine code and
+the numbers it gives are numba's usual ones: the manifest only says what to compile, and in which
+order.
 
 With a warm cache it loads the kernels and compiles nothing (a second or two). A manifest that no
 longer fits the code (a kernel renamed or removed, its argument types changed) costs time, never
@@ -217,15 +218,15 @@ def _child(way: str, manifest: str) -> None:
 
 
 def _reference_runs() -> None:
-    """The runs whose kernels the manifest lists: a rigid run (the integrator with every tether
-    model's branch, the crossing and the capture) and an elastic one (the Verlet integrator)."""
-    import dataclasses
-
+    """The runs whose kernels the manifest lists: a rigid run through its first crossings (the
+    integrator with every tether model's branch, the crossing map and the capture), a driven
+    climber (the drive's forces) and an elastic run (the Verlet integrator)."""
     from ..model.params import MAST
     from ..model.simulate import simulate
 
-    simulate(MAST, 650.0, t_end=100.0)
-    simulate(dataclasses.replace(MAST, tether="elastic"), 650.0, t_end=2.0)
+    simulate(MAST, 650.0, t_end=1000.0)
+    simulate(MAST.with_(drive_speed=-0.5), MAST.length, t_end=30.0)
+    simulate(MAST.with_(tether="elastic"), 650.0, t_end=2.0)
 
 
 def _record_child(out: str) -> None:
@@ -270,7 +271,7 @@ def record(path: Path = MANIFEST) -> dict:
             last = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
             raise RuntimeError(f"the recording run failed (status {done.returncode}): {last}")
         got = json.loads(raw.read_text())
-    info = {"about": "kernels numba compiles for a rigid and an elastic run, callees first, with their argument "
+    info = {"about": "kernels numba compiles for a rigid, a driven and an elastic run, callees first, with their argument "
                      "types (as text, and all of them pickled, zlib-compressed and base64-encoded in 'args'); written by 'python -m tetherlib compile --record', read by "
                      "'python -m tetherlib compile' (tetherlib/apps/precompile.py)",
             "numba": numba.__version__, "python": f"{sys.version_info.major}.{sys.version_info.minor}",
