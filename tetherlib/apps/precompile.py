@@ -108,7 +108,7 @@ def compile_kernels(jobs: int = 2, manifest: Path = MANIFEST) -> dict:
 
     Returns a dict: kernels (entries), compiled (compiled here, not loaded), skipped (entries that
     no longer fit the code), wall_s, jobs; or {"note": why nothing was done} when the manifest was
-    recorded with another numba (its pickled types would not load).
+    recorded with another numba (its pickled types would not load) or numba has nowhere to cache.
     """
     import numba
 
