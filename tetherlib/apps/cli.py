@@ -45,8 +45,7 @@ PARAM_FLAGS = {p.name: (p.flag, p.help) for p in PARAMS}
 
 #: the top-level help's description (plain text: argparse prints it as it is)
 DESCRIPTION = ("tetherlib: a flexible space tether with a crawler mass (Fujii et al.). Sub-commands: "
-               "simulate, app, bench, docs, reproduce, sweep, ensemble, compile, params; 'python -m tetherlib COMMAND --help' "
-               "for each.")
+               f"{', '.join(['simulate', *EXTERNAL])}; 'python -m tetherlib COMMAND --help' for each.")
 
 
 class _Parser(argparse.ArgumentParser):

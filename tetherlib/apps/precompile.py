@@ -131,22 +131,23 @@ def compile_kernels(jobs: int = 2, manifest: Path = MANIFEST) -> dict:
         raise
     for c, (out, err) in zip(children, outs):
         if c.returncode != 0:
-            last = (err.strip().splitlines() or ["(no output)"])[-1]
-            raise RuntimeError(f"a compiling process failed (status {c.returncode}): {last}")
+            raise RuntimeError(f"a compiling process failed (status {c.returncode}): {_last_line(err)}")
     parts = [json.loads(out.strip().splitlines()[-1]) for out, _ in outs]
     return {"kernels": len(info["kernels"]), "compiled": sum(p["compiled"] for p in parts),
             "skipped": max(p["skipped"] for p in parts), "wall_s": time.perf_counter() - t0, "jobs": jobs}
 
 
+def _last_line(text: str) -> str:
+    """A child process's last line of stderr: what it failed with."""
+    return (text.strip().splitlines() or ["(no output)"])[-1]
+
+
 def _cannot_cache(info: dict) -> bool:
     """Whether numba has nowhere to write the kernels' cache (then compiling ahead would be lost)."""
     for entry in info["kernels"]:
-        module, _, name = entry["kernel"].rpartition(".")
-        try:
-            cache = getattr(importlib.import_module(module), name)._cache
-        except (ImportError, AttributeError, ValueError):
-            continue
-        return type(cache).__name__ == "NullCache"
+        found = _resolve(entry, ())
+        if found is not None:
+            return type(getattr(found[0], "_cache", None)).__name__ == "NullCache"
     return False
 
 
@@ -270,8 +271,7 @@ def record(path: Path = MANIFEST) -> dict:
         done = subprocess.run([sys.executable, "-m", __name__, "--record-child", str(raw)], env=env,
                               capture_output=True, text=True)
         if done.returncode != 0:
-            last = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
-            raise RuntimeError(f"the recording run failed (status {done.returncode}): {last}")
+            raise RuntimeError(f"the recording run failed (status {done.returncode}): {_last_line(done.stderr)}")
         got = json.loads(raw.read_text())
     info = {"about": "kernels numba compiles for a rigid, a driven and an elastic run, callees first, with their argument "
                      "types (as text, and all of them pickled, zlib-compressed and base64-encoded in 'args'); written by 'python -m tetherlib compile --record', read by "
