@@ -68,7 +68,10 @@ venv: $(PY)
 compile: $(PY)
 	$(PY) -m tetherlib compile
 
-# created only when missing; delete .venv to rebuild it from environment.txt
+# created only when missing; delete .venv to rebuild it from environment.txt. uv (pinned there too)
+# installs the pins in seconds where pip takes ~2 minutes; modules are byte-compiled on first import
+UV := $(shell grep -m1 '^uv==' environment.txt)
 $(PY):
 	python3 -m venv .venv
-	.venv/bin/pip install -r environment.txt
+	.venv/bin/pip install -q $(UV)
+	.venv/bin/uv pip install -q --python $(PY) -r environment.txt
