@@ -145,6 +145,7 @@ def test_elastic_rows_have_headers(quick):
     assert sum(ln.count("|") >= 2 for ln in section) == n_rows + 3
 
 
+@pytest.mark.slow  # ~8 s: four elastic and rigid runs of 6 masses to an end body
 def test_elastic_only_quick_reports_both_starts_beside_the_rigid_tether():
     # issue 16: the elastic whole runs with their counts per simulated second and their checks
     out = subprocess.run([sys.executable, "-m", "tetherlib", "bench", "--elastic-only", "--quick", "--json"],

@@ -105,6 +105,7 @@ def test_sweep_runs_driven_cases(tmp_path):
     assert set(table["drive"]) == {"speed"}
 
 
+@pytest.mark.slow  # ~40 s: two driven transits of 101 masses
 def test_pause_designed_on_the_closed_form_removes_the_rigid_libration():
     from tetherlib.analysis import climber_study as cs
 

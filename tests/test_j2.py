@@ -99,7 +99,8 @@ def test_tether_with_crawler_conserves_the_inertial_energy_and_polar_angular_mom
     assert r.max_residual < 1e-6
 
 
-@pytest.mark.parametrize("tether", ["elastic", "slack"])
+# the elastic case is ~35 s (make test-slow)
+@pytest.mark.parametrize("tether", [pytest.param("elastic", marks=pytest.mark.slow), "slack"])
 def test_the_other_tether_models_close_their_balance_with_j2(tether):
     # the elastic tether's strain energy and damping, the slack tether's impacts, booked as without J2.
     # The elastic one at EA = 2e3 N: its axial mode 5x slower than at the default 5e4 N, so 5x fewer

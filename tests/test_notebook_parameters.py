@@ -59,6 +59,7 @@ def dry_runs():
     return done
 
 
+@pytest.mark.slow  # ~45 s: a dry run of every notebook, one process each
 @pytest.mark.parametrize("path", PATHS, ids=[p.name for p in PATHS])
 def test_every_parameter_is_accepted_and_reaches_the_notebook(dry_runs, path):
     values, status, out, err = dry_runs[path]

@@ -164,7 +164,7 @@ def test_verlet_is_refused_with_air_and_the_elastic_default_is_dop853():
 
 @pytest.mark.parametrize("changes", [
     {"tether": "slack", "atmosphere": "exponential"},
-    {"tether": "elastic", "atmosphere": "exponential"},
+    pytest.param({"tether": "elastic", "atmosphere": "exponential"}, marks=pytest.mark.slow),  # ~14 s
     {"drive_speed": 0.3, "drive_ramp": 500.0, "atmosphere": "msis"},
     {"drive_force": 0.001, "friction": 0.1, "atmosphere": "msis", "gravity": "linear"},
 ])

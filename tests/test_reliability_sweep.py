@@ -241,6 +241,7 @@ def _alive(proc) -> bool:
         return False
 
 
+@pytest.mark.slow  # ~12 s: a pool of worker processes, one killed
 def test_a_worker_killed_from_outside_does_not_stop_the_sweep(tmp_path):
     out = tmp_path / "w.jsonl"
     proc = subprocess.Popen([sys.executable, "-m", "tetherlib", "sweep", "--s0", "590:596:4", "--particles", "101",

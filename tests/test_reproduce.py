@@ -65,6 +65,7 @@ def test_the_real_notebooks_are_all_selected_in_order():
     assert "fig_dir" in reproduce.notebook_parameters(paths[0])
 
 
+@pytest.mark.slow  # ~20 s: two notebooks executed
 def test_run_executes_collects_figures_and_reports(folder, tmp_path):
     out = tmp_path / "out"
     assert main(["reproduce", "--notebooks", str(folder), "--out", str(out), "-p", "S0", "620.0"]) == 0
@@ -105,6 +106,7 @@ def test_notebooks_are_stored_with_small_outputs(path):
     assert path.stat().st_size < 1_500_000
 
 
+@pytest.mark.slow  # ~13 s: the notebooks executed twice
 def test_two_workers_give_the_files_and_table_of_one(folder, tmp_path, capsys):
     """--jobs 2 runs the notebooks in worker processes: the same executed notebooks, figures and
     time table (every notebook, by name) as --jobs 1; a failure is still reported with its cell."""

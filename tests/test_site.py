@@ -129,6 +129,7 @@ def test_broken_links_finds_missing_files_and_anchors(tmp_path):
                                            "b.html: gone.html (no such file)"]
 
 
+@pytest.mark.slow  # ~10 s: a whole Sphinx build (test_broken_links_finds_missing_files_and_anchors is the quick one)
 def test_a_broken_link_in_a_notebook_fails_the_build(tmp_path):
     stored = tmp_path / "notebooks"
     stored.mkdir()

@@ -147,6 +147,7 @@ def test_two_bodies_on_a_slack_string_follow_the_closed_form(e, rel0, kinds):
         assert r.impact_loss[-1] > 0.0
 
 
+@pytest.mark.slow  # ~11 s
 def test_accumulating_impacts_leave_the_string_taut():
     # e < 1: each bounce slower, the next sooner; they must end taut, not stall the run
     e = 0.5

@@ -39,6 +39,7 @@ def test_a_planar_start_in_three_columns_is_the_planar_verlet_run():
     assert r.stats["snaps"] == flat.stats["snaps"] and r.stats["steps"] == flat.stats["steps"]
 
 
+@pytest.mark.slow  # ~10 s
 def test_3d_verlet_agrees_with_dop853_while_taut():
     # as the planar test_elastic.test_verlet_agrees_with_dop853_while_taut, on a start turned out of
     # the plane (pitch 0.1, roll 0.15 rad: the strings stay stretched), through the crossing of

@@ -21,6 +21,9 @@ from nbclient.output_widget import OutputWidget
 from tetherlib.apps.reproduce import kernel_sockets
 from tetherlib.views import HINT
 
+#: ~45 s: a real kernel runs every explorer many times (make test-slow)
+pytestmark = pytest.mark.slow
+
 REPEATS = 10  #: builds of each explorer function: every figure kind (at most 6) and two redraws each
 TIMEOUT = 60  #: s per explorer cell; a missed reply would show as a lag of this size
 

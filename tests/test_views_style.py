@@ -41,6 +41,9 @@ from tetherlib.analysis import out_of_plane as oop  # noqa: E402
 from tetherlib.views import elastic_figures, late_phase_figures, orbit_figures, paper_figures, study_figures  # noqa: E402
 from tetherlib.views import libration_figures, projection_figures  # noqa: E402
 
+#: ~45 s: every figure kind drawn on real runs (make test-slow)
+pytestmark = pytest.mark.slow
+
 #: the modules of the public figure functions (each returns a Figure)
 FIGURE_MODULES = (paper_figures, study_figures, elastic_figures, cf, late_phase_figures, orbit_figures,
                   projection_figures, libration_figures)
