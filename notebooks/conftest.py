@@ -26,10 +26,10 @@ from tetherlib.model.roundoff import ENV
 ROUNDOFF = "1e-12"
 
 #: notebooks whose nbval check is marked ``slow`` (measured 2026-12-24 with their stored runs: nb 12 ~25 s,
-#: nb 13 ~70 s, nb 14 53 s, nb 16 ~25 s; nb 12 187 s and nb 16 ~110 s before more of their runs were stored;
-#: together they would take make test past its 450 s)
+#: nb 13 ~70 s, nb 14 53 s, nb 16 ~25 s, nb 17 ~35 s; nb 12 187 s and nb 16 ~110 s before more of their runs
+#: were stored; together they would take make test past its 450 s on a fresh clone)
 SLOW_NOTEBOOKS = ("12_slack_tether.ipynb", "13_driven_climber.ipynb", "14_late_phase.ipynb",
-                  "16_orbit_and_drag.ipynb")
+                  "16_orbit_and_drag.ipynb", "17_out_of_plane.ipynb")
 
 
 class SocketKernelManager(nbval.kernel.KernelManager):

@@ -16,6 +16,7 @@ def quick():
     return json.loads(out.stdout)
 
 
+@pytest.mark.slow  # the quick bench, ~20 s, once for these four
 def test_json_has_every_measurement(quick):
     for key in ("machine", "config", "rhs", "runs", "ratio_dense_over_production_run",
                 "dense_vs_production_crossing_dt_s", "startup", "memory", "targets"):
@@ -34,6 +35,7 @@ def test_json_has_every_measurement(quick):
     assert mem["peak_rss_mb"] >= mem["rss_before_mb"] > 0.0 and mem["traced_peak_mb"] > 0.0
 
 
+@pytest.mark.slow  # the quick bench, ~20 s, once for these four
 def test_every_run_reports_its_accuracy(quick):
     runs = quick["runs"]
     assert len(runs) == 7
@@ -48,6 +50,7 @@ def test_every_run_reports_its_accuracy(quick):
     assert quick["dense_vs_production_crossing_dt_s"] < 1e-6
 
 
+@pytest.mark.slow  # the quick bench, ~20 s, once for these four
 def test_targets_and_readable_report(quick):
     names = [t["target"] for t in quick["targets"]]
     assert any("import" in n for n in names) and any("memory" in n for n in names)
@@ -132,6 +135,7 @@ def test_from_json_judges_the_targets_again(tmp_path, capsys):
     assert main(["bench", "--from-json", str(tmp_path / "other.json")]) == 2
 
 
+@pytest.mark.slow  # the quick bench, ~20 s, once for these four
 def test_elastic_rows_have_headers(quick):
     text = bench.report(quick).splitlines()
     start = text.index(next(ln for ln in text if ln.startswith("elastic tether")))

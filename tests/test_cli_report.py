@@ -120,6 +120,7 @@ def _with_stderr_on_a_terminal(argv) -> str:
     return b"".join(chunks).decode(errors="replace")
 
 
+@pytest.mark.slow  # ~6 s: runs on a pseudo-terminal
 def test_progress_bar_on_a_terminal_only():
     argv = ["simulate", "--particles", "6", "--s0", "650", "--t-end", "3000"]
     shown = _with_stderr_on_a_terminal(argv)

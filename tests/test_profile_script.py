@@ -4,9 +4,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "profile_run.py"
 
 
+@pytest.mark.slow  # ~6 s: a profiled run in a child process
 def test_profile_script_splits_a_run():
     run = subprocess.run([sys.executable, str(SCRIPT), "--N", "6", "--S0", "650", "--t-end", "300",
                           "--reps", "1"], capture_output=True, text=True, timeout=600)

@@ -171,6 +171,7 @@ def test_interrupt_keeps_the_partial_result(capsys, monkeypatch, tmp_path, short
     assert "give --out" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # ~5 s
 def test_ctrl_c_in_a_real_run_exits_130_and_saves(tmp_path, short_run):
     # short_run has compiled the kernels into numba's cache: the child only loads them (a Ctrl-C
     # inside llvmlite's compile callback is swallowed by ctypes, out of tetherlib's reach)

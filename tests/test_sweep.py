@@ -34,6 +34,7 @@ def test_same_as_serial(tmp_path):
     assert np.array_equal(a["arrival_time"], b["arrival_time"])
 
 
+@pytest.mark.slow  # ~5 s: a local Dask cluster
 def test_dask_local_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

@@ -4,6 +4,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from tetherlib.analysis import progress as pg
 from tetherlib.analysis import sweep_files
 from tetherlib.analysis.sweeps import grid, sweep
@@ -24,6 +26,7 @@ def test_without_out_nothing_is_written(tmp_path):
     assert p.stderr == ""  # --no-progress: nothing on stderr
 
 
+@pytest.mark.slow  # ~5 s: two sweeps in child processes
 def test_rows_name_their_model_and_a_resumed_sweep_says_what_it_reused(tmp_path):
     out = tmp_path / "s.jsonl"
     first = _cli(*AXES, "--tether", "rigid,elastic", "--out", str(out), cwd=tmp_path)

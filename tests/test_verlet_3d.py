@@ -60,6 +60,7 @@ def test_3d_verlet_agrees_with_dop853_while_taut():
     assert v.energy_drift < 1e-8 and d.energy_drift < 1e-8
 
 
+@pytest.mark.slow  # ~13 s for both
 @pytest.mark.parametrize("zeta", [0.0, 0.05])
 def test_3d_verlet_closes_the_energy_balance_through_slack_phases(zeta):
     # the turned rigid start has every string at Lc: slack at once, then snaps (an undamped tether

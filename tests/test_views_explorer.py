@@ -137,6 +137,7 @@ def test_status_names_the_joint_and_the_reason_and_counts_right():
     assert one.result().n_crossings == 1 and one.status.value.endswith("; 1 joint crossing")
 
 
+@pytest.mark.slow  # ~12 s: the app's animation rendered
 def test_the_app_animation_is_offered_in_memory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     box = tv.full_explorer(params=tl.MAST_6, S0=650.0, t_end=300.0, download_animation=True, animation_path=None)
