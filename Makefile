@@ -69,9 +69,10 @@ compile: $(PY)
 	$(PY) -m tetherlib compile
 
 # created only when missing; delete .venv to rebuild it from environment.txt. uv (pinned there too)
-# installs the pins in seconds where pip takes ~2 minutes; modules are byte-compiled on first import
+# installs the pins in ~20 s where pip takes ~2 minutes. Byte-compiled at install: left to the first
+# imports, a fresh clone's make test took 361 s instead of 220 s (every test process compiling them)
 UV := $(shell grep -m1 '^uv==' environment.txt)
 $(PY):
 	python3 -m venv .venv
 	.venv/bin/pip install -q $(UV)
-	.venv/bin/uv pip install -q --python $(PY) -r environment.txt
+	.venv/bin/uv pip install -q --compile-bytecode --python $(PY) -r environment.txt
