@@ -70,7 +70,7 @@ compile: $(PY)
 
 # created only when missing; delete .venv to rebuild it from environment.txt. uv (pinned there too)
 # installs the pins in ~20 s where pip takes ~2 minutes. Byte-compiled at install: left to the first
-# imports, a fresh clone's make test took 361 s instead of 220 s (every test process compiling them)
+# imports, a fresh clone's tests took 361 s instead of 220 s (measured twice, cause not pinned down)
 UV := $(shell grep -m1 '^uv==' environment.txt)
 $(PY):
 	python3 -m venv .venv

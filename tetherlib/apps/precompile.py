@@ -265,8 +265,8 @@ def record(path: Path = MANIFEST) -> dict:
         raise ValueError(f"--manifest={str(path)!r}: the folder {str(path.parent)!r} does not exist")
     with tempfile.TemporaryDirectory(prefix="tetherlib-compile-") as tmp:
         raw = Path(tmp) / "raw.json"
-        # the kernels' types do not depend on LLVM's optimisation, which is most of the compile: the
-        # recording compiles unoptimised into a cache thrown away afterwards
+        # the kernels' types do not depend on LLVM's optimisation: the recording compiles unoptimised
+        # (214 s against 238 s) into a cache thrown away afterwards
         env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "cache"), NUMBA_OPT="0")
         done = subprocess.run([sys.executable, "-m", __name__, "--record-child", str(raw)], env=env,
                               capture_output=True, text=True)
