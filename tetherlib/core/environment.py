@@ -43,6 +43,12 @@ AIR_HC, AIR_HW, AIR_RE, AIR_STRING, AIR_REACH, AIR_WE, AIR_SI, AIR_CI = 0, 1, 2,
 AIR_SLOTS = 8
 #: rows of ``System.air_ws``: positions, velocities (6), the strings' forces, powers, offsets, densities (6)
 AIR_WS_ROWS = 12
+#: slots of ``System.air_fr``: the air seen from the rotating axes (0-8, :func:`air_frame`), then the
+#: density's series at the last reference radius (``AIR_FR_R``, m; NaN before the first evaluation):
+#: rho there (kg/m^3) and the series' coefficients b1..b6 (:func:`_density_series`). A circular orbit
+#: computes the series once per run; any other radius recomputes it, so the numbers never depend on it
+AIR_FR_R = 9
+AIR_FR_SLOTS = 17
 
 
 @njit(cache=True)
@@ -191,7 +197,9 @@ def applied_accel(t, pos, vel, sys, out):
         gravity_applied(pos, vel, sys.n, sys.mu, sys.R0, sys.gravity, out)
 
 
-@njit(cache=True)
+# inlined into its callers at numba's IR level, as :func:`_drag` is into it (measured at N = 101,
+# the drag's kernel timed alone: 0.10-0.14 us saved of ~1.5 us by inlining ``_drag``)
+@njit(cache=True, inline="always")
 def applied(t, pos, vel, sys, out):
     """Accelerations (M, D) of gravity, the eccentric frame's inertial terms and drag, m/s^2;
     the powers the balance books into ``sys.env_pw`` (module docstring)."""
@@ -204,17 +212,25 @@ def applied(t, pos, vel, sys, out):
     three = pos.shape[1] == 3
     mu = sys.mu
     if sys.env & ENV_ORBIT:
-        r, rdot, w, wdot, _ = reference_state(t, sys.orbit, mu)
+        r, rdot, w, wdot, nu = reference_state(t, sys.orbit, mu)
     else:
-        r, rdot, w, wdot = sys.R0, 0.0, sys.n, 0.0
+        r, rdot, w, wdot, nu = sys.R0, 0.0, sys.n, 0.0, 0.0
     exact = sys.gravity == GRAV_EXACT
     k1 = mu / (r * r * r)
     w2 = w * w
     p_frame = 0.0
+    # the strings' drag reads contiguous rows (``_strings``, in SIMD lanes): they are copied here,
+    # where the positions and velocities are read anyway; column M - 1 of ``air_ws`` is spare
+    rows = (sys.env & ENV_AIR) != 0 and sys.air[AIR_STRING] != 0.0
+    ws = sys.air_ws
     for i in range(M):
         X = pos[i, 0]
         Y = pos[i, 1]
         Z = pos[i, 2] if three else 0.0
+        if rows:
+            ws[0, i], ws[1, i], ws[2, i] = X, Y, Z  # a planar array: Z = 0 adds exact zeros
+            ws[3, i], ws[4, i] = vel[i, 0], vel[i, 1]
+            ws[5, i] = vel[i, 2] if three else 0.0
         if exact:
             gx, gy, gz = exact_difference3(X, Y, Z, mu, r)
         else:
@@ -235,11 +251,12 @@ def applied(t, pos, vel, sys, out):
         we = air[AIR_WE]
         ax, ay, az = 0.0, 0.0, 0.0
         if we != 0.0:
-            nu = reference_state(t, sys.orbit, mu)[4]
+            if not sys.env & ENV_ORBIT:
+                nu = reference_state(t, sys.orbit, mu)[4]
             ax, ay, az = we * air[AIR_SI] * math.sin(nu), we * air[AIR_SI] * math.cos(nu), we * air[AIR_CI]
         fr = sys.air_fr
         air_frame(r, rdot, r * w, 0.0, w, ax, ay, az, fr)
-        sys.env_pw[0] = _drag(pos, vel, sys, out, r, fr, exact)
+        sys.env_pw[0] = _drag(pos, vel, sys, out, r, fr, exact, False)
     else:
         sys.env_pw[0] = 0.0
 
@@ -258,7 +275,7 @@ def _drag_j2(pos, vel, sys, out):
     fr = sys.air_fr
     air_frame(r, rdot, h / r, ws[j2.WS_W, 0], ws[j2.WS_W, 2], we * ws[j2.WS_X, 2], we * ws[j2.WS_Y, 2],
               we * ws[j2.WS_Z, 2], fr)
-    return _drag(pos, vel, sys, out, r, fr, True)
+    return _drag(pos, vel, sys, out, r, fr, True, True)
 
 
 @njit(cache=True)
@@ -289,10 +306,12 @@ def density_near(h_ref, dh, air, coef):
     return _rho(h_ref, dh, math.exp(t4[0]), b1, b2, b3, b4, b5, b6, air, coef)
 
 
-@njit(cache=True)
-def _drag(pos, vel, sys, out, r, fr, exact):
+@njit(cache=True, inline="always")
+def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
     """Add the drag accelerations to ``out``; returns the drag's power (module docstring), W.
-    ``r`` (m) the reference orbit's radius, ``fr`` the air in the rotating axes (:func:`air_frame`)."""
+    ``r`` (m) the reference orbit's radius, ``fr`` the air in the rotating axes (:func:`air_frame`);
+    ``copy_rows``: copy the positions and velocities into ``sys.air_ws`` (:func:`applied`'s
+    gravity loop has done it otherwise)."""
     M = pos.shape[0]
     N = M - 1
     three = pos.shape[1] == 3
@@ -300,9 +319,15 @@ def _drag(pos, vel, sys, out, r, fr, exact):
     J = sys.capture[0]
     coef = sys.air_rho
     h_ref = r - air[AIR_RE]
-    t4 = taylor(h_ref, air, coef)
-    rho0 = math.exp(t4[0])
-    b1, b2, b3, b4, b5, b6 = _density_series(t4)
+    tc = sys.air_fr
+    if tc[AIR_FR_R] != r:  # (NaN at first)
+        t4 = taylor(h_ref, air, coef)
+        tc[AIR_FR_R + 1] = math.exp(t4[0])
+        tc[AIR_FR_R + 2], tc[AIR_FR_R + 3], tc[AIR_FR_R + 4], tc[AIR_FR_R + 5], tc[AIR_FR_R + 6], \
+            tc[AIR_FR_R + 7] = _density_series(t4)
+        tc[AIR_FR_R] = r
+    rho0, b1, b2, b3 = tc[AIR_FR_R + 1], tc[AIR_FR_R + 2], tc[AIR_FR_R + 3], tc[AIR_FR_R + 4]
+    b4, b5, b6 = tc[AIR_FR_R + 5], tc[AIR_FR_R + 6], tc[AIR_FR_R + 7]
     inv2r, invr = 0.5 / r, 1.0 / r
     power = 0.0
     for i in (0, N - 1, N):  # the bodies with a frontal area: the end bodies and the crawler
@@ -326,46 +351,49 @@ def _drag(pos, vel, sys, out, r, fr, exact):
     if cs == 0.0:
         return power
     ws = sys.air_ws
-    px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
-    for i in range(N):  # contiguous rows: the strings' loop then runs in SIMD lanes
-        px[i], py[i], vx[i], vy[i] = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
-        pz[i] = pos[i, 2] if three else 0.0  # a planar array: Z = 0 adds exact zeros
-        vz[i] = vel[i, 2] if three else 0.0
-    _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact)
+    if copy_rows:
+        px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
+        for i in range(N):  # contiguous rows: the strings' loop then runs in SIMD lanes
+            px[i], py[i], vx[i], vy[i] = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
+            pz[i] = pos[i, 2] if three else 0.0  # a planar array: Z = 0 adds exact zeros
+            vz[i] = vel[i, 2] if three else 0.0
+    n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH])
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
-    reach = air[AIR_REACH]
     fx[0], fy[0], fz[0], fx[N], fy[N], fz[N] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    # particle i takes half of string i (on its mother's side) and half of string i + 1, which
-    # is first needed here: beyond the series' reach (long tethers) it gets the fit's density now
+    if n_far:  # strings beyond the series' reach (tethers of many km): the fit's own density
+        reach = air[AIR_REACH]
+        for j in range(1, N):
+            if abs(dh[j]) > reach:
+                f = _far(h_ref + dh[j], air, coef) / rho[j]
+                fx[j] *= f
+                fy[j] *= f
+                fz[j] *= f
+                pw[j] *= f
+    # particle i takes half of string i (on its mother's side) and half of string i + 1; the
+    # strings' powers summed in the same loop, in the same order (pw[0] = 0 adds nothing)
+    pw[0] = 0.0
     for i in range(N):
-        j = i + 1
-        if j < N and abs(dh[j]) > reach:
-            f = _far(h_ref + dh[j], air, coef) / rho[j]
-            fx[j] *= f
-            fy[j] *= f
-            fz[j] *= f
-            pw[j] *= f
         a = 0.5 * minv[i]
-        out[i, 0] += (fx[i] + fx[j]) * a
-        out[i, 1] += (fy[i] + fy[j]) * a
+        out[i, 0] += (fx[i] + fx[i + 1]) * a
+        out[i, 1] += (fy[i] + fy[i + 1]) * a
         if three:
-            out[i, 2] += (fz[i] + fz[j]) * a
-        if i > 0:
-            power += pw[i]
+            out[i, 2] += (fz[i] + fz[i + 1]) * a
+        power += pw[i]
     return power
 
 
 @njit(cache=True, error_model="numpy")
-def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact):
+def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, reach):
     """The cross-flow drag of strings 1..N-1 from the contiguous rows of ``ws`` (positions and
     velocities 0-5) into its rows 6-11: the force (N, normal to the string), its power (W:
     inertial with exact gravity, rotating-frame with linear), the mid-point's altitude offset (m)
-    and the series' density there (kg/m^3). No branch and no call: LLVM runs it in SIMD lanes
-    (numpy's error model: no zero-division test; IEEE operations, so the numbers are those of
-    the scalar loop)."""
+    and the series' density there (kg/m^3); returns how many mid-points lie beyond ``reach`` (m)
+    of the series. No branch and no call: LLVM runs it in SIMD lanes (numpy's error model: no
+    zero-division test; IEEE operations, so the numbers are those of the scalar loop)."""
     px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     u0x, u0y, u0z, ox, oy, oz, ax, ay, az = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
+    n_far = 0
     for j in range(1, N):
         dx = px[j] - px[j - 1]
         dy = py[j] - py[j - 1]
@@ -391,3 +419,5 @@ def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact)
         Px = r + X  # the work at the mid-point's inertial velocity u + A x P (``_air_power``)
         pa = f1 * (ay * Z - az * Y) + f2 * (az * Px - ax * Z) + f3 * (ax * Y - ay * Px)
         pw[j] = (f1 * ux + f2 * uy + f3 * uz + pa) if exact else (f1 * vmx + f2 * vmy + f3 * vmz)
+        n_far += abs(h) > reach
+    return n_far
