@@ -322,7 +322,7 @@ def _hidden_excursion(Fd, Y, k, N, Lc, xa, sa, xb, rows, sys):
     A long step (seconds, while the tether is slack) spans many scan points' worth of the
     crawler's motion near a fold: a dip of 1e-4 m past a joint inside one sixteenth of it was
     missed, and the crossing found later with the crawler 6e-5 m beyond the joint, where moving
-    it onto the joint booked m g times that of energy (``test_segments``)."""
+    it onto the joint booked m g times that of energy (``tests/test_event_scan.py``)."""
     va = _dense_rate(Fd, Y, xa, k, N)
     vb = _dense_rate(Fd, Y, xb, k, N)
     if va < 0.0 < vb:
