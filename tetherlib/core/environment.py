@@ -43,12 +43,6 @@ AIR_HC, AIR_HW, AIR_RE, AIR_STRING, AIR_REACH, AIR_WE, AIR_SI, AIR_CI = 0, 1, 2,
 AIR_SLOTS = 8
 #: rows of ``System.air_ws``: positions, velocities (6), the strings' forces, powers, offsets, densities (6)
 AIR_WS_ROWS = 12
-#: slots of ``System.air_fr``: the air seen from the rotating axes (0-8, :func:`air_frame`), then the
-#: density's series at the last reference radius (``AIR_FR_R``, m; NaN before the first evaluation):
-#: rho there (kg/m^3) and the series' coefficients b1..b6 (:func:`_density_series`). A circular orbit
-#: computes the series once per run; any other radius recomputes it, so the numbers never depend on it
-AIR_FR_R = 9
-AIR_FR_SLOTS = 17
 
 
 @njit(cache=True)
@@ -319,15 +313,9 @@ def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
     J = sys.capture[0]
     coef = sys.air_rho
     h_ref = r - air[AIR_RE]
-    tc = sys.air_fr
-    if tc[AIR_FR_R] != r:  # (NaN at first)
-        t4 = taylor(h_ref, air, coef)
-        tc[AIR_FR_R + 1] = math.exp(t4[0])
-        tc[AIR_FR_R + 2], tc[AIR_FR_R + 3], tc[AIR_FR_R + 4], tc[AIR_FR_R + 5], tc[AIR_FR_R + 6], \
-            tc[AIR_FR_R + 7] = _density_series(t4)
-        tc[AIR_FR_R] = r
-    rho0, b1, b2, b3 = tc[AIR_FR_R + 1], tc[AIR_FR_R + 2], tc[AIR_FR_R + 3], tc[AIR_FR_R + 4]
-    b4, b5, b6 = tc[AIR_FR_R + 5], tc[AIR_FR_R + 6], tc[AIR_FR_R + 7]
+    t4 = taylor(h_ref, air, coef)
+    rho0 = math.exp(t4[0])
+    b1, b2, b3, b4, b5, b6 = _density_series(t4)
     inv2r, invr = 0.5 / r, 1.0 / r
     power = 0.0
     for i in (0, N - 1, N):  # the bodies with a frontal area: the end bodies and the crawler

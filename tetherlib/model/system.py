@@ -177,7 +177,5 @@ def environment(params: TetherParams, t_end: float | None = None) -> dict:
         cda[params.n_particles - 1] = 0.5 * cd * drag["area_sub"]
         cda[params.n_particles] = 0.5 * cd * drag["area_crawler"]
     air_ws = np.zeros((environment_core.AIR_WS_ROWS, params.n_particles + 1 if drag is not None else 1))
-    air_fr = np.zeros(environment_core.AIR_FR_SLOTS)
-    air_fr[environment_core.AIR_FR_R] = np.nan  # no density series yet
     return {"env": bits, "orbit": orbit, "air": air, "air_rho": air_rho, "cda": cda, "env_pw": np.zeros(2),
-            "air_ws": air_ws, "air_fr": air_fr, "j2_tab": j2_tab, "j2_par": j2_par, "j2_ws": np.zeros((j2_core.WS_ROWS, 3))}
+            "air_ws": air_ws, "air_fr": np.zeros(9), "j2_tab": j2_tab, "j2_par": j2_par, "j2_ws": np.zeros((j2_core.WS_ROWS, 3))}
