@@ -153,3 +153,6 @@ def test_check_range():
     with pytest.raises(ValueError, match=r"eccentricity=0.1 .*1500 km"):
         atm.check_range(TetherParams(eccentricity=0.1, atmosphere="msis"))
     atm.check_range(TetherParams(eccentricity=0.05, atmosphere="msis"))  # apogee ~1114 km
+    # a circular orbit too high: the altitude is named first (the CLI's flag is --altitude)
+    with pytest.raises(ValueError, match=r"^altitude=2000000.0 m with eccentricity=0.0 .*1500 km"):
+        atm.check_range(TetherParams(altitude=2000e3, atmosphere="msis"))

@@ -205,11 +205,15 @@ def check_range(params) -> None:
             f"atmosphere={params.atmosphere!r} allowed is altitude >= {(H_MIN + params.length) / 1e3:.6g} km")
     high = params.semi_major_axis * (1.0 + params.eccentricity) - params.r_earth + params.length
     if high > H_MAX:
+        # the message leads with the parameter that puts the tether there (the CLI names its flag):
+        # the altitude on a circular orbit, the eccentricity on an eccentric one
+        first, second = f"altitude={params.altitude!r} m", f"eccentricity={params.eccentricity!r}"
+        if params.eccentricity > 0.0:
+            first, second = second, first
         raise ValueError(
-            f"eccentricity={params.eccentricity!r} with altitude={params.altitude!r} m puts the tether's "
-            f"highest point (apogee altitude + length) at {high / 1e3:.6g} km, above the air tables' "
-            f"{H_MAX / 1e3:g} km; with atmosphere={params.atmosphere!r} the apogee altitude must be "
-            f"<= {(H_MAX - params.length) / 1e3:.6g} km")
+            f"{first} with {second} puts the tether's highest point (apogee altitude + length) at "
+            f"{high / 1e3:.6g} km, above the air tables' {H_MAX / 1e3:g} km; with "
+            f"atmosphere={params.atmosphere!r} the apogee altitude must be <= {(H_MAX - params.length) / 1e3:.6g} km")
 
 
 #: m, the run's altitude band reaches this far beyond the tether's lowest and highest point at
