@@ -161,6 +161,50 @@ def test_the_kernels_listen_on_sockets_of_their_own(tmp_path, capsys, where):
     assert ip.startswith("/") and not Path(ip).parent.exists(), printed
 
 
+@pytest.mark.parametrize("where", ["out", "inplace"])
+def test_a_kernel_is_shut_down_without_an_interrupt(tmp_path, capsys, monkeypatch, where):
+    """jupyter_client interrupts a kernel before it shuts it down; landing in a message handler of
+    the idle kernel, that SIGINT made ipykernel print "ERROR | KeyboardInterrupt caught in kernel"
+    in a make reproduce that went well. The kernels reproduce starts (papermill, and nbclient for
+    --inplace) are shut down with no signal but the shutdown's own."""
+    import signal
+
+    from jupyter_client import AsyncKernelManager
+
+    signals, original = [], AsyncKernelManager._async_signal_kernel
+
+    async def recording(self, signum):
+        signals.append((signum, self.shutting_down))
+        await original(self, signum)
+
+    monkeypatch.setattr(AsyncKernelManager, "_async_signal_kernel", recording)
+    d = tmp_path / "nbs"
+    d.mkdir()
+    _notebook(d / "q.ipynb", "x = 1.0", "print(x)")
+    args = ["--inplace"] if where == "inplace" else ["--out", str(tmp_path / "o"), "--no-site"]
+    assert main(["reproduce", "--notebooks", str(d), "--jobs", "1", *args]) == 0
+    capsys.readouterr()
+    assert (signal.SIGINT, True) not in signals, signals
+
+
+def test_an_interrupt_outside_a_shutdown_is_still_sent(monkeypatch):
+    import asyncio
+
+    from jupyter_client import AsyncKernelManager
+
+    sent = []
+
+    async def interrupt(self):
+        sent.append(self.shutting_down)
+
+    monkeypatch.setattr(AsyncKernelManager, "_async_interrupt_kernel", interrupt)
+    km = reproduce.quiet_shutdown_manager()()
+    asyncio.run(km._async_interrupt_kernel())  # nbclient's own, on a cell's timeout
+    km.shutting_down = True
+    asyncio.run(km._async_interrupt_kernel())  # shutdown_kernel's
+    assert sent == [False]
+
+
 def test_the_longest_notebook_starts_first(folder, tmp_path):
     paths = reproduce.select(folder)
     previous = tmp_path / "timings.json"

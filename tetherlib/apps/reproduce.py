@@ -225,12 +225,36 @@ def kernel_sockets():
     """
     from traitlets.config import Config
 
+    quiet = {"NotebookClient": {"kernel_manager_class": quiet_shutdown_manager()}}
     if os.name != "posix":
-        yield Config()
+        yield Config(quiet)
         return
     # short prefix: a Unix socket path must stay under ~100 bytes
     with tempfile.TemporaryDirectory(prefix="tlk-") as folder:
-        yield Config({"KernelManager": {"transport": "ipc", "ip": os.path.join(folder, "k")}})
+        yield Config({**quiet, "KernelManager": {"transport": "ipc", "ip": os.path.join(folder, "k")}})
+
+
+@functools.cache
+def quiet_shutdown_manager() -> type:
+    """nbclient's kernel manager, except that a kernel is shut down without the SIGINT that
+    jupyter_client sends it first.
+
+    The kernel of a notebook whose cells have all run is idle, so the interrupt stops nothing; but
+    when it lands while ipykernel is still inside a message handler, the kernel writes
+    ``[IPKernelApp] ERROR | KeyboardInterrupt caught in kernel.`` to the terminal (one notebook in
+    ten to twenty of a ``make reproduce``), an error line for a run that went well. A kernel still busy
+    (a cell past its timeout) does not answer the shutdown request and is killed after jupyter_client's
+    ``shutdown_wait_time`` instead. Every other interrupt (nbclient's own, on a timeout) is sent.
+    """
+    from jupyter_client import AsyncKernelManager
+
+    class QuietShutdownKernelManager(AsyncKernelManager):
+        async def _async_interrupt_kernel(self) -> None:
+            if self.shutting_down:  # set by shutdown_kernel before it interrupts
+                return
+            await super()._async_interrupt_kernel()
+
+    return QuietShutdownKernelManager
 
 
 def execute_inplace(path: Path, timeout: float) -> None:
