@@ -220,3 +220,28 @@ def test_drag_in_air_turning_with_the_earth_is_its_definition(case):
     if p.corotation and p.inclination > 0.0:
         # the cross-track wind: out of the plane, a force of the order of OMEGA r sin i / v of the drag
         assert np.abs(F[:, 2]).max() > 0.01 * scale
+
+
+@pytest.mark.parametrize("case", ["msis", "exponential"])
+def test_the_kernels_reused_workspace_gives_a_fresh_systems_numbers(case):
+    # the drag keeps the density's series of the last reference altitude and leaves a planar
+    # state's Z rows alone (``environment.FR_HREF``, ``FR_ZROWS``): one System evaluated at
+    # other altitudes (an eccentric orbit, t1 then t2) and on a 3-column state in between must
+    # give, at t1 and on the planar state, the numbers of a System that never saw them
+    p = tl.MAST.with_(n_particles=21, eccentricity=0.05, area_crawler=0.01, **CASES[case])
+    pos2, vel2 = _state(p, 2, seed=11)
+    pos3, vel3 = _state(p, 3, seed=12)
+    t1, t2 = 300.0, 2000.0  # 300 s after perigee and near apogee: km apart in altitude
+
+    def accel(sy, t, pos, vel):
+        out = np.zeros_like(pos)
+        env.applied(t, pos, vel, sy, out)
+        return out, float(sy.env_pw[0])
+
+    used = build_system(p)
+    seen = [accel(used, t, pos, vel) for t, pos, vel in ((t1, pos2, vel2), (t2, pos3, vel3), (t1, pos2, vel2))]
+    fresh = [accel(build_system(p), t, pos, vel) for t, pos, vel in ((t1, pos2, vel2), (t2, pos3, vel3))]
+    for (a, pw), (a_ref, pw_ref) in zip(seen, fresh + fresh[:1]):
+        assert np.array_equal(a, a_ref) and pw == pw_ref
+    # and the test can tell: the same state at t2 has another drag than at t1
+    assert not np.array_equal(accel(build_system(p), t2, pos2, vel2)[0], fresh[0][0])

@@ -43,6 +43,15 @@ AIR_HC, AIR_HW, AIR_RE, AIR_STRING, AIR_REACH, AIR_WE, AIR_SI, AIR_CI = 0, 1, 2,
 AIR_SLOTS = 8
 #: rows of ``System.air_ws``: positions, velocities (6), the strings' forces, powers, offsets, densities (6)
 AIR_WS_ROWS = 12
+#: slots of ``System.air_fr`` after the air's frame (0-8, :func:`air_frame`): the reference altitude
+#: (m, NaN before the first call) at which ``FR_RHO0`` holds the density there (kg/m^3) and the
+#: next six the coefficients of its series (:func:`_density_series`)
+FR_HREF, FR_RHO0 = 9, 10
+#: slot of ``System.air_fr``: 1 when the Z rows of ``System.air_ws`` (2 and 5) hold a 3-column
+#: state's values, 0 while they are zeros (a planar state leaves them so, instead of writing
+#: zeros into them at every call)
+FR_ZROWS = 17
+AIR_FR_SLOTS = 18
 
 
 @njit(cache=True)
@@ -217,14 +226,16 @@ def applied(t, pos, vel, sys, out):
     # where the positions and velocities are read anyway; column M - 1 of ``air_ws`` is spare
     rows = (sys.env & ENV_AIR) != 0 and sys.air[AIR_STRING] != 0.0
     ws = sys.air_ws
+    if rows:
+        _z_rows(ws, three, sys.air_fr)
     for i in range(M):
         X = pos[i, 0]
         Y = pos[i, 1]
         Z = pos[i, 2] if three else 0.0
         if rows:
-            ws[0, i], ws[1, i], ws[2, i] = X, Y, Z  # a planar array: Z = 0 adds exact zeros
-            ws[3, i], ws[4, i] = vel[i, 0], vel[i, 1]
-            ws[5, i] = vel[i, 2] if three else 0.0
+            ws[0, i], ws[1, i], ws[3, i], ws[4, i] = X, Y, vel[i, 0], vel[i, 1]
+            if three:  # a planar state's Z rows are zeros (``_z_rows``): exact zeros
+                ws[2, i], ws[5, i] = Z, vel[i, 2]
         if exact:
             gx, gy, gz = exact_difference3(X, Y, Z, mu, r)
         else:
@@ -256,6 +267,18 @@ def applied(t, pos, vel, sys, out):
 
 
 @njit(cache=True)
+def _z_rows(ws, three, fr):
+    # a planar state (D = 2) reads zeros from the Z rows: set them once, after a 3-column state
+    # (the same System used for both) or never
+    if three:
+        fr[FR_ZROWS] = 1.0
+    elif fr[FR_ZROWS] != 0.0:
+        ws[2, :] = 0.0
+        ws[5, :] = 0.0
+        fr[FR_ZROWS] = 0.0
+
+
+@njit(cache=True)
 def _drag_j2(pos, vel, sys, out):
     """Drag in the J2 frame (``tetherlib.core.j2``, whose ``frame`` filled ``sys.j2_ws`` for this t):
     the origin's velocity (r', h / r, 0), omega = (wx, 0, wz), the pole's components along the axes
@@ -270,6 +293,21 @@ def _drag_j2(pos, vel, sys, out):
     air_frame(r, rdot, h / r, ws[j2.WS_W, 0], ws[j2.WS_W, 2], we * ws[j2.WS_X, 2], we * ws[j2.WS_Y, 2],
               we * ws[j2.WS_Z, 2], fr)
     return _drag(pos, vel, sys, out, r, fr, True, True)
+
+
+@njit(cache=True)
+def _series_at(h_ref, air, coef, fr):
+    # rho0 and the series' coefficients at h_ref, kept in ``fr`` from the last call: on a circular
+    # orbit h_ref never changes, and recomputing them was ~0.09 us of the ~1.3 us drag at N = 101
+    # (the same numbers either way: they depend on h_ref alone)
+    if fr[FR_HREF] != h_ref:
+        t4 = taylor(h_ref, air, coef)
+        fr[FR_RHO0] = math.exp(t4[0])
+        fr[FR_RHO0 + 1], fr[FR_RHO0 + 2], fr[FR_RHO0 + 3], fr[FR_RHO0 + 4], fr[FR_RHO0 + 5], fr[FR_RHO0 + 6] = \
+            _density_series(t4)
+        fr[FR_HREF] = h_ref
+    return (fr[FR_RHO0], fr[FR_RHO0 + 1], fr[FR_RHO0 + 2], fr[FR_RHO0 + 3], fr[FR_RHO0 + 4], fr[FR_RHO0 + 5],
+            fr[FR_RHO0 + 6])
 
 
 @njit(cache=True)
@@ -313,9 +351,7 @@ def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
     J = sys.capture[0]
     coef = sys.air_rho
     h_ref = r - air[AIR_RE]
-    t4 = taylor(h_ref, air, coef)
-    rho0 = math.exp(t4[0])
-    b1, b2, b3, b4, b5, b6 = _density_series(t4)
+    rho0, b1, b2, b3, b4, b5, b6 = _series_at(h_ref, air, coef, fr)
     inv2r, invr = 0.5 / r, 1.0 / r
     power = 0.0
     for i in (0, N - 1, N):  # the bodies with a frontal area: the end bodies and the crawler
@@ -340,11 +376,12 @@ def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
         return power
     ws = sys.air_ws
     if copy_rows:
+        _z_rows(ws, three, fr)
         px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
         for i in range(N):  # contiguous rows: the strings' loop then runs in SIMD lanes
             px[i], py[i], vx[i], vy[i] = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
-            pz[i] = pos[i, 2] if three else 0.0  # a planar array: Z = 0 adds exact zeros
-            vz[i] = vel[i, 2] if three else 0.0
+            if three:  # (as in :func:`applied`)
+                pz[i], vz[i] = pos[i, 2], vel[i, 2]
     n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH])
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     fx[0], fy[0], fz[0], fx[N], fy[N], fz[N] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

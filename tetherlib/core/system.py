@@ -125,8 +125,9 @@ class System(NamedTuple):
     air_ws : ndarray (AIR_WS_ROWS, N + 1)
         Scratch rows of the strings' drag (``tetherlib.core.environment``): contiguous copies of
         the positions and velocities and the strings' forces, so that its loop runs in SIMD lanes.
-    air_fr : ndarray (9,)
-        The air seen from the rotating axes at the last evaluation (``environment.air_frame``).
+    air_fr : ndarray (AIR_FR_SLOTS,)
+        The air seen from the rotating axes at the last evaluation (``environment.air_frame``),
+        then the density series' coefficients at the last reference altitude (``FR_HREF``).
     j2_tab : ndarray (K, 3, 9)
         With ``ENV_J2``: the J2 reference orbit's septic Hermite coefficients per interval, m
         (``tetherlib.core.j2``; one zero interval otherwise).

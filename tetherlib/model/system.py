@@ -147,6 +147,14 @@ def series_reach(air: np.ndarray, coef: np.ndarray, length: float, fit_error: fl
     return 0.0
 
 
+def _air_fr() -> np.ndarray:
+    # the air's frame and the density series' cache (``environment.FR_HREF``), empty: NaN never
+    # equals a reference altitude
+    fr = np.zeros(environment_core.AIR_FR_SLOTS)
+    fr[environment_core.FR_HREF] = np.nan
+    return fr
+
+
 def environment(params: TetherParams, t_end: float | None = None) -> dict:
     """The ``System`` fields of the orbit, the air and J2 (``tetherlib.core.environment``,
     ``tetherlib.core.j2``); ``t_end`` (s, None: ``options.T_END``) the J2 table's reach."""
@@ -178,4 +186,4 @@ def environment(params: TetherParams, t_end: float | None = None) -> dict:
         cda[params.n_particles] = 0.5 * cd * drag["area_crawler"]
     air_ws = np.zeros((environment_core.AIR_WS_ROWS, params.n_particles + 1 if drag is not None else 1))
     return {"env": bits, "orbit": orbit, "air": air, "air_rho": air_rho, "cda": cda, "env_pw": np.zeros(2),
-            "air_ws": air_ws, "air_fr": np.zeros(9), "j2_tab": j2_tab, "j2_par": j2_par, "j2_ws": np.zeros((j2_core.WS_ROWS, 3))}
+            "air_ws": air_ws, "air_fr": _air_fr(), "j2_tab": j2_tab, "j2_par": j2_par, "j2_ws": np.zeros((j2_core.WS_ROWS, 3))}
