@@ -167,6 +167,7 @@ def test_elastic_only_quick_reports_both_starts_beside_the_rigid_tether():
     assert text.count("| elastic |") == 2 and "elastic / rigid" in text
 
 
+@pytest.mark.slow  # ~3 s
 def test_3d_only_quick_times_both_layouts_and_the_rolled_start():
     # issue 18: RHS, driven RHS and whole runs planar vs three columns, the planar start's numbers kept
     out = subprocess.run([sys.executable, "-m", "tetherlib", "bench", "--3d-only", "--quick", "--json"],

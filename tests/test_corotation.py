@@ -73,6 +73,7 @@ def test_air_at_rest_ignores_the_inclination():
     assert np.max(np.abs(rot.Y[:, :, 2])) > 0.0  # and with it the cross-track wind moves the tether
 
 
+@pytest.mark.slow  # ~4 s
 def test_equatorial_corotation_planar_state_is_the_3d_run():
     p = tl.MAST.with_(n_particles=11, atmosphere="exponential", corotation=True)
     r2 = tl.simulate(p, 600.0, t_end=800.0, dt_out=10.0)

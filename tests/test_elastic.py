@@ -70,7 +70,7 @@ def test_strings_never_push_and_slack_strings_carry_nothing(six_600):
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.02])
-@pytest.mark.parametrize("S0", [600.0, 650.0])
+@pytest.mark.parametrize("S0", [pytest.param(600.0, marks=pytest.mark.slow), 650.0])  # ~3-4 s each, ~2 s each
 def test_energy_balance_over_whole_runs(zeta, S0):
     # with the error-controlled integrator the balance closes to the tolerance over whole runs
     r = tl.simulate(E6.with_(damping_ratio=zeta), S0, method="dop853", rtol=1e-10, atol=1e-8)
@@ -84,6 +84,7 @@ def test_energy_balance_over_whole_runs(zeta, S0):
         assert r.dissipated[-1] > 1e-6 * r.energy_scale and np.all(np.diff(r.dissipated) >= -1e-15)
 
 
+@pytest.mark.slow  # ~4 s
 def test_verlet_agrees_with_dop853_while_taut():
     p = tl.MAST.with_(n_particles=21, tether="elastic")
     v = tl.simulate(p, 650.0, t_end=400.0, dt_out=20.0, method="verlet")

@@ -18,6 +18,7 @@ def test_speed_drive_follows_its_profile_and_closes_the_balance():
         assert (r.dissipated[-1] == 0.0) == (zeta == 0.0)
 
 
+@pytest.mark.slow  # ~6 s
 def test_climber_arrives_at_length_over_speed():
     p = tl.MAST_6.with_(tether="elastic", drive_speed=-0.5)
     r = tl.simulate(p, 1000.0, rtol=1e-10, atol=1e-8)
@@ -28,7 +29,7 @@ def test_climber_arrives_at_length_over_speed():
 
 
 
-@pytest.mark.parametrize("S0, V", [(1000.0, -0.3), (0.0, 0.3)])
+@pytest.mark.parametrize("S0, V", [pytest.param(1000.0, -0.3, marks=pytest.mark.slow), (0.0, 0.3)])  # ~6 s, ~4 s
 def test_a_climber_started_at_rest_on_an_end_body_leaves_it(S0, V):
     # a ramp from rest: the crawler's material coordinate sits on the end to round-off (it read
     # Lc - 1e-14 on the subsatellite's side) and must not count as having arrived there at once
@@ -54,6 +55,7 @@ def test_driven_elastic_runs_on_dop853():
         tl.simulate(p, 600.0, t_end=10.0, method="verlet")
 
 
+@pytest.mark.slow  # ~7 s
 def test_crossing_keeps_the_material_speed_and_the_balance():
     # the profile prescribes the material coordinate: past joint J the crawler slides along the
     # new string at sdot_p l_new / Lc relative to particle J (l_new its stretched or slack length)

@@ -60,6 +60,7 @@ def _small_manifest(tmp_path):
     return path, leaf
 
 
+@pytest.mark.slow  # ~7 s (make test runs the compile command itself)
 def test_it_compiles_once_then_loads_and_skips_what_no_longer_fits(tmp_path):
     path, leaf = _small_manifest(tmp_path)
     first = _compile(tmp_path, path, "--jobs", "1")

@@ -128,8 +128,9 @@ REL0 = (300.0, 100.0, 0.9, -0.4)
 REL0_PLASTIC = (254.8, 864.7, 1.13, -0.08)
 
 
+# e = 0.6 ~6 s (slow; e < 1 through the accumulation is test_accumulating_impacts_leave_the_string_taut's), e = 1 and 0 ~2-3 s
 @pytest.mark.parametrize("e, rel0, kinds", [(1.0, REL0, {"free"}), (0.0, REL0_PLASTIC, {"free", "taut"}),
-                                            (0.6, REL0, {"free", "taut"})])
+                                            pytest.param(0.6, REL0, {"free", "taut"}, marks=pytest.mark.slow)])
 def test_two_bodies_on_a_slack_string_follow_the_closed_form(e, rel0, kinds):
     t_end = 6000.0
     ref = reference(rel0, t_end, e)

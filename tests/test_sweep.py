@@ -59,6 +59,7 @@ def test_resume_skips_finished(tmp_path):
     _check_physics(table)
 
 
+@pytest.mark.slow  # ~4 s
 def test_interrupted_cli_resumes(tmp_path):
     out = tmp_path / "cli.jsonl"
     cmd = [sys.executable, "-m", "tetherlib", "sweep", "--s0", "560:640:9", "--particles", "6,21",

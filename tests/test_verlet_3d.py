@@ -27,6 +27,7 @@ def tilted(Y, pitch, roll):
     return three_columns(Y) @ R.T
 
 
+@pytest.mark.slow  # ~4 s
 def test_a_planar_start_in_three_columns_is_the_planar_verlet_run():
     # N = 6 to the end body: slack phases (snaps), a crossing and the end event on the 3D path
     p = tl.MAST_6.with_(tether="elastic")

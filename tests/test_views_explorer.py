@@ -48,6 +48,7 @@ def test_full_explorer_reads_the_options_and_labels_alike():
     assert study.controls["S0"].step == 0.5 and study.controls["S0"].continuous_update is False
 
 
+@pytest.mark.slow  # ~5 s (nbval of notebook 05 draws the explorer in make test)
 def test_every_explorer_view_draws():
     for view in tv.VIEWS:
         box = tv.study_explorer(view, t_end=400.0)
