@@ -128,6 +128,8 @@ def test_pool_gives_the_serial_members(tmp_path):
     ({"perturb": -1e-6}, "perturb=-1e-06"), ({"perturb": float("nan")}, "perturb=nan"),
     ({"perturb": 100.0}, "perturb=100"), ({"kind": "velocity"}, "kind='velocity'"),
     ({"seed": -1}, "seed=-1"), ({"max_steps": 0}, "max_steps=0"), ({"S0": None}, "S0=None"), ({"perturb": 0.2, "kind": "speed"}, "perturb=0.2"),
+    ({"perturb": 0.0}, "perturb=0 with members=2: every member would be the same run"),
+    ({"perturb": 0.0, "kind": "speed"}, "perturb=0 with members=2"),
 ])
 def test_bad_input_is_refused_before_anything_runs(kw, name, tmp_path):
     args = dict(params=MAST_6, S0=600.0, members=2, perturb=1e-6, kind="s0", out=tmp_path / "x.jsonl")
@@ -172,3 +174,9 @@ def test_a_stored_ensemble_is_read_as_run_and_says_which_code_made_it(tmp_path):
     assert len(table) == 3 and not info["current"] and "0123456789ab" in info["codes"]
     with pytest.raises(FileNotFoundError, match="missing.jsonl"):
         ens.stored(tmp_path / "missing.jsonl")
+
+
+def test_one_unperturbed_member_is_allowed():
+    # perturb = 0 is refused only where it would make twins of one run
+    S0, members, p, kind, seed = ens.check(MAST_6, 600.0, 1, 0.0, "s0", 0)
+    assert (members, p) == (1, 0.0)

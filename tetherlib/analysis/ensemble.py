@@ -86,6 +86,9 @@ def check(params: TetherParams, S0, members, perturb, kind, seed) -> tuple[float
     if not (math.isfinite(p) and 0.0 <= p <= hi):
         raise ValueError(f"perturb={perturb!r} is outside the allowed range 0 <= perturb <= {hi:g} {unit} "
                          f"(kind={kind!r})")
+    if p == 0.0 and members > 1:
+        raise ValueError(f"perturb=0 with members={int(members)}: every member would be the same run; give "
+                         f"perturb > 0 ({unit}) or members=1 (the unperturbed run alone)")
     if S0 is None:
         raise ValueError("S0=None: an ensemble perturbs the crawler's start; give S0 in m")
     S0 = check_s0(params, S0)
@@ -206,7 +209,7 @@ def ensemble(params: TetherParams = MAST, S0: float = 600.0, members: int = 64, 
         Number of members, 1 ... ``MAX_MEMBERS``.
     perturb : float
         Size of the perturbation, in the unit of ``kind`` (m or m/s; 0 <= perturb <= ``MAX_PERTURB``;
-        ``state``: also <= 1 % of a string's length).
+        ``state``: also <= 1 % of a string's length; 0 only with ``members`` = 1).
     kind : {"s0", "speed", "state"}
         What is perturbed (module docstring); the table's ``delta`` column is each member's S0
         offset (m) or speed (m/s), null for ``state``.
