@@ -36,11 +36,21 @@ def test_every_entry_names_a_kernel_and_its_types():
     assert "tetherlib.core.integrator.integrate_segment" in kernels and "tetherlib.core.verlet" in " ".join(kernels)
 
 
-def test_the_back_end_leaves_the_roots_to_the_front():
+def test_the_back_end_takes_the_roots_last():
     forward, backward = pc._entries(INFO, "forward"), pc._entries(INFO, "backward")
     assert forward == list(range(len(INFO["kernels"])))
-    assert backward == [i for i in reversed(forward) if INFO["kernels"][i]["depth"] >= 1]
-    assert 0 < len(backward) < len(forward)
+    assert sorted(backward) == forward
+    depth = [INFO["kernels"][i]["depth"] for i in backward]
+    n_roots = depth.count(0)
+    assert 0 < n_roots < len(depth) and min(depth[:-n_roots]) >= 1 and set(depth[-n_roots:]) == {0}
+    assert backward[:-n_roots] == sorted(backward[:-n_roots], reverse=True)
+    assert backward[-n_roots:] == sorted(backward[-n_roots:], reverse=True)
+
+
+def test_an_entry_is_claimed_once(tmp_path):
+    assert pc._claim(str(tmp_path), 7) and not pc._claim(str(tmp_path), 7)  # the other process leaves it
+    assert pc._claim(str(tmp_path), 8)
+    assert pc._claim(None, 7) and pc._claim(None, 7)  # one process: every entry is its own
 
 
 def _small_manifest(tmp_path):

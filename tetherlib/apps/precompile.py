@@ -7,8 +7,12 @@ it, so two processes starting at once (two pytest workers, two notebooks of ``ma
 both compile the same kernels. ``compile`` splits that work instead. ``kernels.manifest.json``
 lists the kernels that a rigid, a driven and an elastic run compile, each with its argument
 types, in the order numba compiled them (callees first); one process compiles the list from the
-front, the other from the back (every kernel but the roots), and each loads from numba's on-disk
-cache what the other has already written, so that they meet in the middle. The machine code and
+front, the other from the back (every kernel but the roots, then the roots from the back), and each
+loads from numba's on-disk cache what the other has already written, so that they meet in the
+middle. Each entry is claimed first (a file created once, in a folder of the two processes): an
+entry the other process has claimed is left to it, so that the two never compile one kernel side
+by side where they meet, nor the largest root (the DOP853 segment driver, ~17 s) twice at the end
+(on an empty cache, two pairs of runs in turn: 137-145 s before, 135-138 s after). The machine code and
 the numbers it gives are numba's usual ones: the manifest only says what to compile, and in which
 order.
 
@@ -120,21 +124,25 @@ def compile_kernels(jobs: int = 2, manifest: Path = MANIFEST) -> dict:
         return {"note": "nothing compiled ahead: numba cannot write its cache here (a read-only install? "
                         "NUMBA_CACHE_DIR names a writable folder); the kernels compile when a run first calls them"}
     t0 = time.perf_counter()
-    children = [subprocess.Popen([sys.executable, "-m", __name__, "--child", way, str(manifest)],
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-                for way in WAYS[:jobs]]
-    try:
-        outs = [c.communicate() for c in children]
-    except BaseException:  # Ctrl-C: numba writes its cache files whole, so stopping loses nothing written
-        for c in children:
-            c.kill()
-        raise
+    with tempfile.TemporaryDirectory(prefix="tetherlib-claims-") as claims:
+        children = [subprocess.Popen([sys.executable, "-m", __name__, "--child", way, str(manifest), claims],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                    for way in WAYS[:jobs]]
+        try:
+            outs = [c.communicate() for c in children]
+        except BaseException:  # Ctrl-C: numba writes its cache files whole, so stopping loses nothing written
+            for c in children:
+                c.kill()
+            raise
     for c, (out, err) in zip(children, outs):
         if c.returncode != 0:
             raise RuntimeError(f"a compiling process failed (status {c.returncode}): {_last_line(err)}")
     parts = [json.loads(out.strip().splitlines()[-1]) for out, _ in outs]
+    # every process finds the same entries that do not resolve; a compile that fails, only the one
+    # that claimed the entry
     return {"kernels": len(info["kernels"]), "compiled": sum(p["compiled"] for p in parts),
-            "skipped": max(p["skipped"] for p in parts), "wall_s": time.perf_counter() - t0, "jobs": jobs}
+            "skipped": parts[0]["unresolved"] + sum(p["failed"] for p in parts),
+            "wall_s": time.perf_counter() - t0, "jobs": jobs}
 
 
 def _last_line(text: str) -> str:
@@ -152,10 +160,27 @@ def _cannot_cache(info: dict) -> bool:
 
 
 def _entries(info: dict, way: str) -> list[int]:
-    """Indices of the entries one process compiles: all from the front, or all but the roots from the back."""
+    """Indices of the entries one process compiles, in its order: all from the front; or from the
+    back all but the roots, then the roots from the back. A root at the back calls kernels of the
+    front (the right-hand side's tree): taken first, it would compile them beside the front process;
+    once the two have met they are on disk."""
     kernels = info["kernels"]
-    order = range(len(kernels)) if way == "forward" else reversed(range(len(kernels)))
-    return [i for i in order if way == "forward" or kernels[i]["depth"] >= 1]
+    if way == "forward":
+        return list(range(len(kernels)))
+    back = list(reversed(range(len(kernels))))
+    return [i for i in back if kernels[i]["depth"] >= 1] + [i for i in back if kernels[i]["depth"] == 0]
+
+
+def _claim(claims: str | None, i: int) -> bool:
+    """Whether this process takes entry i: the first to create its file in ``claims`` does (None: one
+    process, it takes every entry)."""
+    if claims is None:
+        return True
+    try:
+        os.close(os.open(os.path.join(claims, str(i)), os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        return False
+    return True
 
 
 def _resolve(entry: dict, args):
@@ -181,8 +206,9 @@ def _all_cached(found: list) -> bool:
     return bool(roots)
 
 
-def _child(way: str, manifest: str) -> None:
-    """One compiling process: prints {"compiled": n, "skipped": m} as its last line."""
+def _child(way: str, manifest: str, claims: str | None = None) -> None:
+    """One compiling process: prints {"compiled": n, "unresolved": m, "failed": k} as its last line
+    (``claims``: the folder of :func:`_claim`)."""
     from numba.core import event
 
     compiled = [0]
@@ -204,18 +230,18 @@ def _child(way: str, manifest: str) -> None:
     info = load_manifest(Path(manifest))
     found = [None if r is None else (*r, e["depth"])
              for e, r in ((e, _resolve(e, a)) for e, a in zip(info["kernels"], _arg_types(info)))]
-    skipped = sum(f is None for f in found)
+    failed = 0
     if not _all_cached(found):
         for i in _entries(info, way):
-            if found[i] is None:
+            if found[i] is None or not _claim(claims, i):
                 continue
             disp, args, _ = found[i]
             if args not in disp.overloads:
                 try:
                     disp.compile(args)
                 except Exception:  # types that no longer fit the kernel: the run compiles what it needs
-                    skipped += 1
-    print(json.dumps({"compiled": compiled[0], "skipped": skipped}))
+                    failed += 1
+    print(json.dumps({"compiled": compiled[0], "unresolved": sum(f is None for f in found), "failed": failed}))
 
 
 def _reference_runs() -> None:
@@ -285,6 +311,6 @@ def record(path: Path = MANIFEST) -> dict:
 
 if __name__ == "__main__":
     if sys.argv[1] == "--child":
-        _child(sys.argv[2], sys.argv[3])
+        _child(sys.argv[2], sys.argv[3], sys.argv[4] if len(sys.argv) > 4 else None)
     elif sys.argv[1] == "--record-child":
         _record_child(sys.argv[2])
