@@ -70,7 +70,8 @@ def test_strings_never_push_and_slack_strings_carry_nothing(six_600):
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.02])
-@pytest.mark.parametrize("S0", [pytest.param(600.0, marks=pytest.mark.slow), 650.0])  # ~3-4 s each, ~2 s each
+# 600 m: ~3-4 s a run (slow); 650 m: ~2 s
+@pytest.mark.parametrize("S0", [pytest.param(600.0, marks=pytest.mark.slow), 650.0])
 def test_energy_balance_over_whole_runs(zeta, S0):
     # with the error-controlled integrator the balance closes to the tolerance over whole runs
     r = tl.simulate(E6.with_(damping_ratio=zeta), S0, method="dop853", rtol=1e-10, atol=1e-8)

@@ -29,7 +29,8 @@ def test_climber_arrives_at_length_over_speed():
 
 
 
-@pytest.mark.parametrize("S0, V", [pytest.param(1000.0, -0.3, marks=pytest.mark.slow), (0.0, 0.3)])  # ~6 s, ~4 s
+# from the subsatellite ~6 s (slow), from the mother ~4 s
+@pytest.mark.parametrize("S0, V", [pytest.param(1000.0, -0.3, marks=pytest.mark.slow), (0.0, 0.3)])
 def test_a_climber_started_at_rest_on_an_end_body_leaves_it(S0, V):
     # a ramp from rest: the crawler's material coordinate sits on the end to round-off (it read
     # Lc - 1e-14 on the subsatellite's side) and must not count as having arrived there at once

@@ -50,7 +50,6 @@ def test_the_back_end_takes_the_roots_last():
 def test_an_entry_is_claimed_once(tmp_path):
     assert pc._claim(str(tmp_path), 7) and not pc._claim(str(tmp_path), 7)  # the other process leaves it
     assert pc._claim(str(tmp_path), 8)
-    assert pc._claim(None, 7) and pc._claim(None, 7)  # one process: every entry is its own
 
 
 def _small_manifest(tmp_path):

@@ -171,11 +171,8 @@ def _entries(info: dict, way: str) -> list[int]:
     return [i for i in back if kernels[i]["depth"] >= 1] + [i for i in back if kernels[i]["depth"] == 0]
 
 
-def _claim(claims: str | None, i: int) -> bool:
-    """Whether this process takes entry i: the first to create its file in ``claims`` does (None: one
-    process, it takes every entry)."""
-    if claims is None:
-        return True
+def _claim(claims: str, i: int) -> bool:
+    """Whether this process takes entry i: the first to create its file in the folder ``claims`` does."""
     try:
         os.close(os.open(os.path.join(claims, str(i)), os.O_CREAT | os.O_EXCL | os.O_WRONLY))
     except FileExistsError:
@@ -206,7 +203,7 @@ def _all_cached(found: list) -> bool:
     return bool(roots)
 
 
-def _child(way: str, manifest: str, claims: str | None = None) -> None:
+def _child(way: str, manifest: str, claims: str) -> None:
     """One compiling process: prints {"compiled": n, "unresolved": m, "failed": k} as its last line
     (``claims``: the folder of :func:`_claim`)."""
     from numba.core import event
@@ -311,6 +308,6 @@ def record(path: Path = MANIFEST) -> dict:
 
 if __name__ == "__main__":
     if sys.argv[1] == "--child":
-        _child(sys.argv[2], sys.argv[3], sys.argv[4] if len(sys.argv) > 4 else None)
+        _child(sys.argv[2], sys.argv[3], sys.argv[4])
     elif sys.argv[1] == "--record-child":
         _record_child(sys.argv[2])
