@@ -74,3 +74,73 @@ def test_samples_fall_exactly_on_sample_every(capsys):
                        "--json"])
     ts = [s["t"] for s in d["samples"]]
     assert ts[:-1] == [333.0 * i for i in range(len(ts) - 1)] and ts[-1] == d["t_final"]
+
+
+@pytest.fixture()
+def fresh_cache(monkeypatch):
+    """This process found numba's cache empty (``tetherlib.core.CACHE_NOTE`` set); the compile
+    ahead (``precompile.compile_kernels``) recorded instead of run."""
+    import tetherlib.core
+    from tetherlib.apps import precompile
+
+    calls = []
+
+    def fake(jobs=2, manifest=precompile.MANIFEST):
+        calls.append(jobs)
+        return {"kernels": 239, "compiled": 239, "skipped": 0, "wall_s": 140.0, "jobs": jobs}
+
+    monkeypatch.setattr(tetherlib.core, "CACHE_NOTE", "tetherlib: numba's cache ... is empty\n")
+    monkeypatch.setattr(precompile, "compile_kernels", fake)
+    return calls
+
+
+def test_a_first_run_on_an_empty_cache_compiles_on_two_processes_first(fresh_cache, capsys, monkeypatch):
+    import tetherlib.core
+
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    d = _json(capsys, ["simulate", "--particles", "6", "--s0", "600", "--t-end", "10", "--json"])
+    assert d["t_final"] == 10.0 and fresh_cache == [2]
+    assert tetherlib.core.CACHE_NOTE is None  # once per process
+    _json(capsys, ["simulate", "--particles", "6", "--s0", "600", "--t-end", "10", "--json"])
+    assert fresh_cache == [2]
+
+
+def test_a_warm_cache_compiles_nothing_ahead(fresh_cache, capsys, monkeypatch):
+    monkeypatch.setattr("tetherlib.core.CACHE_NOTE", None)
+    _json(capsys, ["simulate", "--particles", "6", "--s0", "600", "--t-end", "10", "--json"])
+    assert fresh_cache == []
+
+
+def test_bad_input_is_refused_before_the_compile(fresh_cache, capsys):
+    assert main(["simulate", "--particles", "6", "--s0", "-5", "--t-end", "10"]) == 2
+    assert fresh_cache == [] and "--s0" in capsys.readouterr().err
+
+
+def test_a_failed_compile_ahead_leaves_the_run_to_compile(fresh_cache, capsys, monkeypatch):
+    from tetherlib.apps import precompile
+
+    def broken(jobs=2, manifest=None):
+        raise RuntimeError("a compiling process failed (status 1): MemoryError")
+
+    monkeypatch.setattr(precompile, "compile_kernels", broken)
+    assert main(["simulate", "--particles", "6", "--s0", "600", "--t-end", "10", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["t_final"] == 10.0
+    assert "the compile ahead failed (a compiling process failed (status 1): MemoryError)" in captured.err
+
+
+def test_one_core_compiles_ahead_on_one_process(fresh_cache, capsys, monkeypatch):
+    monkeypatch.setattr("os.cpu_count", lambda: 1)
+    assert main(["simulate", "--particles", "6", "--s0", "600", "--t-end", "10", "--json"]) == 0
+    assert fresh_cache == [1] and "compiling the kernels first, once, on 1 process (" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [
+    ["sweep", "--s0", "600", "--particles", "6", "--t-end", "10", "--workers", "1", "--no-progress"],
+    ["ensemble", "--s0", "600", "--particles", "6", "--members", "2", "--perturb", "1e-6", "--t-end", "10",
+     "--workers", "1", "--no-progress"],
+])
+def test_sweeps_and_ensembles_compile_ahead_for_their_workers(fresh_cache, capsys, monkeypatch, argv):
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    assert main(argv) == 0
+    assert fresh_cache == [2] and f"tetherlib {argv[0]}: compiling the kernels first" in capsys.readouterr().err

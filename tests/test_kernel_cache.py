@@ -67,3 +67,15 @@ def test_a_cache_elsewhere_is_the_users(package, monkeypatch):
     assert _run(core, apps) == (None, [])
     assert not (core / "__pycache__" / "kernels.sha1").exists()
     assert len(list(core.glob("__pycache__/*.nb?"))) == 2
+
+
+def test_the_default_extra_is_the_packages_costs_module(package):
+    # ``extra`` left out: apps/costs.py beside the folder's package (whose kernels are cached too)
+    core, apps = package
+    lines = []
+    assert drop(core, note=lines.append) is not None
+    _cached(apps, "costs.rows-2.py311")
+    assert drop(core, note=lines.append) is None
+    (apps / "costs.py").write_text("z = 4\n")
+    line = drop(core, note=lines.append)
+    assert "was dropped" in line and not list(apps.glob("__pycache__/*.nb?"))

@@ -182,6 +182,36 @@ def _check_run(args):
     return params, dt, limit, out
 
 
+def compile_first(command: str) -> dict | None:
+    """Compile every kernel on two processes (``python -m tetherlib compile``) before the first run
+    of a command, when this process found numba's cache empty or dropped it (``tetherlib.core.CACHE_NOTE``).
+
+    Otherwise the run compiles the kernels itself, in its own process: ~210 s of one core on this
+    2-core machine, against ~140 s on two (a sweep's or an ensemble's workers would each compile
+    them all, side by side). Called after the command's checks, so that bad input is refused at
+    once. A compile that fails leaves the run to compile what it needs, as it would have. Returns
+    ``compile_kernels``'s stats, or None when nothing was done.
+    """
+    from .. import core
+
+    if core.CACHE_NOTE is None:
+        return None
+    core.CACHE_NOTE = None  # once per process
+    from . import precompile
+
+    jobs = 2 if (os.cpu_count() or 1) >= 2 else 1
+    print(f"tetherlib {command}: compiling the kernels first, once, on {jobs} process{'es' if jobs > 1 else ''} "
+          "(python -m tetherlib compile)", file=sys.stderr, flush=True)
+    try:
+        stats = precompile.compile_kernels(jobs=jobs)
+    except (OSError, ValueError, RuntimeError) as err:
+        print(f"tetherlib {command}: the compile ahead failed ({plain_message(err)}); the run compiles the "
+              "kernels it needs itself", file=sys.stderr)
+        return None
+    print(f"tetherlib {command}: {precompile.summary(stats)}", file=sys.stderr)
+    return stats
+
+
 def _save(res, out) -> str | None:
     """Write the result to ``out`` (checked before the run); the error text if that failed."""
     try:
@@ -199,6 +229,7 @@ def _run_simulate(args) -> int:
     # a bar over simulated time with the time left, for a person at a terminal only: a log file
     # or a pipe would get a carriage-return animation
     progress = not args.no_progress and sys.stderr.isatty()
+    compile_first("simulate")
     t0 = time.perf_counter()
     try:
         res = simulate(params, args.s0, t_end=args.t_end, dt_out=dt_out, max_output_bytes=limit, progress=progress)

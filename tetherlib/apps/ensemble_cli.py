@@ -22,7 +22,7 @@ from ..analysis.ensemble_summary import records, summarise, text
 from ..analysis.sweeps import SweepFileBusy, read_records
 from ..model import options as opt
 from ..model.outputs import check_output_file, dumps_finite, plain_message
-from .cli import add_param_arguments, flagged, params_of
+from .cli import add_param_arguments, compile_first, flagged, params_of
 from .sweep_cli import CONNECT_TIMEOUT, _client
 
 #: ensemble() argument -> flag, for messages
@@ -78,6 +78,8 @@ def run(args) -> int:
             if args.out is not None:
                 check_output_file(args.out, "--out")
             client = _client(args)
+            if client is None:  # (a dask cluster's workers have caches of their own)
+                compile_first("ensemble")
             try:
                 table = ens.ensemble(params, args.s0, args.members, args.perturb, args.kind, args.seed,
                                      t_end=args.t_end, dt_out=args.dt_out, rtol=args.rtol,

@@ -29,7 +29,7 @@ from ..analysis.sweeps import (
 from ..model.declare import PARAMS
 from ..model.outputs import check_output_file, plain_message
 from ..model.params import TetherParams
-from .cli import add_param_arguments, flagged, param_type
+from .cli import add_param_arguments, compile_first, flagged, param_type
 
 #: default of --connect-timeout, s
 CONNECT_TIMEOUT = 10.0
@@ -136,6 +136,8 @@ def run(args) -> int:
             if args.out is not None:
                 check_output_file(args.out, "--out")
             client = _client(args)
+            if client is None:  # (a dask cluster's workers have caches of their own)
+                compile_first("sweep")
             try:
                 table = sweep(cases, out=args.out, executor=client, max_workers=args.workers,
                               progress=not args.no_progress, resume=not args.fresh)

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 
-def _drop_stale_kernel_cache(here: Path | None = None, extra: tuple = (), note=None) -> str | None:
+def _drop_stale_kernel_cache(here: Path | None = None, extra: tuple | None = None, note=None) -> str | None:
     """Delete numba's on-disk cache of the kernels when any kernel source has changed.
 
     numba invalidates a cached function only when its own file changes, not when a function it
@@ -25,13 +25,14 @@ def _drop_stale_kernel_cache(here: Path | None = None, extra: tuple = (), note=N
     The first run after that compiles for minutes without a word, so one line on stderr (``note``,
     default ``sys.stderr.write``) says so: the cache is empty (nothing compiled yet) or was dropped.
     ``here`` (default this package's folder) and ``extra`` (more files whose kernels are cached,
-    default ``apps/costs.py``) are parameters for the tests. Returns the line, None if the cache
-    stands (or is not ours).
+    default ``apps/costs.py`` beside ``here``'s package) are parameters for the tests. Returns the
+    line, None if the cache stands (or is not ours).
     """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return None
     if here is None:
         here = Path(__file__).resolve().parent
+    if extra is None:
         extra = (here.parent / "apps" / "costs.py",)
     sources = sorted(here.glob("*.py")) + list(extra)
     digest = hashlib.sha1()
@@ -58,4 +59,7 @@ def _drop_stale_kernel_cache(here: Path | None = None, extra: tuple = (), note=N
     return line
 
 
-_drop_stale_kernel_cache()
+#: the line :func:`_drop_stale_kernel_cache` wrote when this process found numba's cache empty or
+#: dropped it (None: the cache stands, or is the user's): the command line then compiles every
+#: kernel on two processes before its first run (``tetherlib.apps.cli.compile_first``)
+CACHE_NOTE = _drop_stale_kernel_cache()
