@@ -144,3 +144,24 @@ def test_sweeps_and_ensembles_compile_ahead_for_their_workers(fresh_cache, capsy
     monkeypatch.setattr("os.cpu_count", lambda: 2)
     assert main(argv) == 0
     assert fresh_cache == [2] and f"tetherlib {argv[0]}: compiling the kernels first" in capsys.readouterr().err
+
+
+def test_the_app_compiles_ahead_after_its_checks(fresh_cache, capsys, monkeypatch):
+    from tetherlib.apps import app
+
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+
+    assert main(["app", "--port", "70000", "--no-browser"]) == 2  # refused first: nothing compiled
+    assert fresh_cache == []
+
+    class _Exited:  # a Voila that exits at once: the command stops there, after the compile ahead
+        returncode = 3
+
+        def poll(self):
+            return 3
+
+    monkeypatch.setattr(app.subprocess, "Popen", lambda *a, **k: _Exited())
+    monkeypatch.setattr(app, "stop", lambda proc: None)
+    assert main(["app", "--no-browser"]) == 1
+    assert fresh_cache == [2]
+    assert "Voila exited with status 3" in capsys.readouterr().err

@@ -206,6 +206,9 @@ def run(args) -> int:
         print(f"tetherlib app: error: --port={args.port} is in use on {HOST}; give another or leave it out",
               file=sys.stderr)
         return 2
+    from .cli import compile_first
+
+    compile_first("app")  # the app's kernel would otherwise compile them when a control is first moved
     port = args.port or free_port()
     token = args.token or secrets.token_urlsafe(24)
     env = dict(os.environ, JUPYTER_TOKEN=token)
