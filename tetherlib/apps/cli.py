@@ -186,9 +186,10 @@ def compile_first(command: str) -> dict | None:
     """Compile every kernel on two processes (``python -m tetherlib compile``) before the first run
     of a command, when this process found numba's cache empty or dropped it (``tetherlib.core.CACHE_NOTE``).
 
-    Otherwise the run compiles the kernels itself, in its own process: ~210 s of one core on this
-    2-core machine, against ~140 s on two (a sweep's or an ensemble's workers would each compile
-    them all, side by side). Called after the command's checks, so that bad input is refused at
+    Otherwise the run compiles the kernels itself, in its own process: a first ``simulate`` in a
+    fresh clone took 230 s on one core of this 2-core machine, and 130 s with the compile ahead on
+    two (``benchmarks/RESULTS.md``); a sweep's or an ensemble's workers would each compile them all,
+    side by side. Called after the command's checks, so that bad input is refused at
     once. A compile that fails leaves the run to compile what it needs, as it would have. Returns
     ``compile_kernels``'s stats, or None when nothing was done.
     """
