@@ -5,6 +5,8 @@ import os
 import pickle
 import subprocess
 import sys
+import threading
+import time
 import zlib
 
 import numba
@@ -133,3 +135,86 @@ def test_nothing_compiled_ahead_where_numba_cannot_cache(monkeypatch):
     monkeypatch.setattr(first, "_cache", NullCache())
     stats = pc.compile_kernels(jobs=2)
     assert "numba cannot write its cache here" in stats["note"] and "kernels" not in stats
+
+
+def _hold(folder, held, release):
+    with pc.one_compile_at_a_time(folder):
+        held.set()
+        release.wait(10)
+
+
+def test_a_second_compile_of_the_same_kernels_waits_for_the_first(tmp_path, capsys):
+    held, release, order = threading.Event(), threading.Event(), []
+    first = threading.Thread(target=_hold, args=(str(tmp_path), held, release))
+    first.start()
+    assert held.wait(10)
+
+    def second():
+        with pc.one_compile_at_a_time(str(tmp_path)):
+            order.append("second")
+
+    waiting = threading.Thread(target=second)
+    waiting.start()
+    waiting.join(0.5)
+    assert waiting.is_alive() and order == []  # it waits while the first holds the lock
+    release.set()
+    first.join(10)
+    waiting.join(10)
+    assert order == ["second"]
+    err = capsys.readouterr().err
+    assert f"waiting for another compile of these kernels (process {os.getpid()})" in err
+
+
+def test_compiles_of_other_cache_folders_do_not_wait(tmp_path):
+    held, release, done = threading.Event(), threading.Event(), []
+    first = threading.Thread(target=_hold, args=(str(tmp_path / "a"), held, release))
+    first.start()
+    assert held.wait(10)
+
+    def other():
+        with pc.one_compile_at_a_time(str(tmp_path / "b")):
+            done.append(True)
+
+    t = threading.Thread(target=other)
+    t.start()
+    t.join(5)
+    release.set()
+    first.join(10)
+    assert done == [True]
+
+
+def test_compile_kernels_waits_for_a_compile_of_its_cache_folder(monkeypatch):
+    folder = pc._cache_folder(INFO)
+    assert folder is not None and os.path.isdir(folder)
+    calls = []
+    monkeypatch.setattr(pc, "_compile_all", lambda info, jobs, manifest: calls.append(jobs) or {"compiled": 0})
+    held, release, out = threading.Event(), threading.Event(), []
+    first = threading.Thread(target=_hold, args=(folder, held, release))
+    first.start()
+    assert held.wait(10)
+    second = threading.Thread(target=lambda: out.append(pc.compile_kernels(jobs=2)))
+    second.start()
+    second.join(0.5)
+    assert second.is_alive() and calls == []
+    release.set()
+    first.join(10)
+    second.join(10)
+    assert calls == [2] and out == [{"compiled": 0}]
+
+
+def test_the_package_is_byte_compiled(monkeypatch):
+    import importlib.util
+
+    import tetherlib.apps.params_cli as mod
+
+    pyc = importlib.util.cache_from_source(mod.__file__)
+    if os.path.exists(pyc):
+        os.remove(pyc)
+    assert pc.byte_compile_package()
+    assert os.path.exists(pyc) and os.path.getmtime(pyc) >= os.path.getmtime(mod.__file__)
+    # and the compile command does it before the kernels
+    seen = []
+    monkeypatch.setattr(pc, "byte_compile_package", lambda: seen.append("bytecode") or True)
+    monkeypatch.setattr(pc, "_compile_all", lambda info, jobs, manifest: seen.append("kernels") or {})
+    pc.compile_kernels(jobs=1)
+    assert seen == ["bytecode", "kernels"]

@@ -27,6 +27,9 @@ from __future__ import annotations
 
 import argparse
 import base64
+import contextlib
+import fcntl
+import hashlib
 import importlib
 import json
 import os
@@ -123,6 +126,12 @@ def compile_kernels(jobs: int = 2, manifest: Path = MANIFEST) -> dict:
     if _cannot_cache(info):
         return {"note": "nothing compiled ahead: numba cannot write its cache here (a read-only install? "
                         "NUMBA_CACHE_DIR names a writable folder); the kernels compile when a run first calls them"}
+    byte_compile_package()
+    with one_compile_at_a_time(_cache_folder(info)):
+        return _compile_all(info, jobs, manifest)
+
+
+def _compile_all(info: dict, jobs: int, manifest: Path) -> dict:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="tetherlib-claims-") as claims:
         children = [subprocess.Popen([sys.executable, "-m", __name__, "--child", way, str(manifest), claims],
@@ -148,6 +157,60 @@ def compile_kernels(jobs: int = 2, manifest: Path = MANIFEST) -> dict:
 def _last_line(text: str) -> str:
     """A child process's last line of stderr: what it failed with."""
     return (text.strip().splitlines() or ["(no output)"])[-1]
+
+
+def byte_compile_package() -> bool:
+    """Write the bytecode of tetherlib's own modules (``__pycache__/*.pyc`` beside them) where it is
+    missing or stale; False when some could not be written (a read-only install: nothing else changes).
+
+    The venv's packages are byte-compiled when they are installed (``Makefile``), tetherlib, installed
+    from the clone, is not: where ``PYTHONDONTWRITEBYTECODE`` is set (as on this machine and its CI),
+    every process compiled its ~100 modules again, ~0.3 s of each command line, test process and
+    notebook kernel (``benchmarks/RESULTS.md``). A module edited later is compiled again in memory
+    until the next ``tetherlib compile``: slower, never stale."""
+    import compileall
+
+    return bool(compileall.compile_dir(str(Path(__file__).resolve().parents[1]), quiet=2, workers=1))
+
+
+def _cache_folder(info: dict) -> str | None:
+    """The folder numba caches the manifest's kernels in (``tetherlib/core/__pycache__``, or under
+    ``NUMBA_CACHE_DIR``), or None when no entry resolves."""
+    for entry in info["kernels"]:
+        found = _resolve(entry, ())
+        if found is not None:
+            return getattr(getattr(found[0], "_cache", None), "_cache_path", None)
+    return None
+
+
+@contextlib.contextmanager
+def one_compile_at_a_time(folder: str | None):
+    """Hold the lock of the kernels cached in ``folder`` (a file under the temporary folder, named by
+    the folder's path) while compiling them; a second compile of the same kernels (two first commands
+    in a fresh clone, ``make test`` beside ``make reproduce``) waits for the first and then loads what
+    it wrote, instead of compiling every kernel beside it on the same cores. The lock goes with its
+    process, however that ends (``flock``)."""
+    if folder is None:
+        yield
+        return
+    key = hashlib.sha1(os.path.realpath(folder).encode()).hexdigest()[:16]
+    with open(Path(tempfile.gettempdir()) / f"tetherlib-compile-{key}.lock", "a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "?"
+            print(f"tetherlib compile: waiting for another compile of these kernels (process {holder}) to "
+                  "finish; its kernels are then loaded, not compiled again", file=sys.stderr, flush=True)
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        fh.seek(0)
+        fh.truncate()
+        fh.write(str(os.getpid()))
+        fh.flush()
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def _cannot_cache(info: dict) -> bool:
