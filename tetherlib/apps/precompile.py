@@ -16,6 +16,10 @@ by side where they meet, nor the largest root (the DOP853 segment driver, ~17 s)
 the numbers it gives are numba's usual ones: the manifest only says what to compile, and in which
 order.
 
+One compile of the same kernels runs at a time (:func:`one_compile_at_a_time`, a lock named by numba's
+cache folder): a second one, started meanwhile, waits and then loads what the first wrote. It also
+writes the bytecode of tetherlib's own modules (:func:`byte_compile_package`).
+
 With a warm cache it loads the kernels and compiles nothing (a second or two). A manifest that no
 longer fits the code (a kernel renamed or removed, its argument types changed) costs time, never
 correctness: entries that do not resolve are skipped and counted, and what a run needs beyond the
