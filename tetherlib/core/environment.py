@@ -200,6 +200,38 @@ def applied_accel(t, pos, vel, sys, out):
         gravity_applied(pos, vel, sys.n, sys.mu, sys.R0, sys.gravity, out)
 
 
+# inlined at numba's IR level: called with the flags as constants, it is a loop of its own without
+# their tests (measured at N = 101, the planar exact-gravity loop with the strings' rows: ~0.1 us of
+# the ~2.1 us of ``applied`` with drag; the numbers are the same)
+@njit(cache=True, inline="always")
+def _gravity_loop(pos, vel, out, ws, m, mu, r, rdot, k1, w, w2, wdot, three, rows, exact):
+    """Gravity and the frame's inertial terms of every body into ``out`` (:func:`applied`), the
+    positions and velocities copied into the rows of ``ws`` when ``rows``; returns the frame's power
+    (linear gravity on an eccentric orbit), W/kg summed with the masses ``m``."""
+    p_frame = 0.0
+    for i in range(pos.shape[0]):
+        X = pos[i, 0]
+        Y = pos[i, 1]
+        Z = pos[i, 2] if three else 0.0
+        if rows:
+            ws[0, i], ws[1, i], ws[3, i], ws[4, i] = X, Y, vel[i, 0], vel[i, 1]
+            if three:  # a planar state's Z rows are zeros (``_z_rows``): exact zeros
+                ws[2, i], ws[5, i] = Z, vel[i, 2]
+        if exact:
+            gx, gy, gz = exact_difference3(X, Y, Z, mu, r)
+        else:
+            gx, gy, gz = 2.0 * k1 * X, -k1 * Y, -k1 * Z
+            if wdot != 0.0:  # d/dt of the Jacobi function through nu'(t) and r(t)
+                u = 0.5 * k1 * (-2.0 * X * X + Y * Y + Z * Z)
+                p_frame += m[i] * (-wdot * (X * vel[i, 1] - Y * vel[i, 0]) - w * wdot * (X * X + Y * Y)
+                                   - 3.0 * rdot / r * u)
+        out[i, 0] = gx + w2 * X + wdot * Y + 2.0 * w * vel[i, 1]
+        out[i, 1] = gy + w2 * Y - wdot * X - 2.0 * w * vel[i, 0]
+        if three:
+            out[i, 2] = gz
+    return p_frame
+
+
 # inlined into its callers at numba's IR level, as :func:`_drag` is into it (measured at N = 101,
 # the drag's kernel timed alone: 0.10-0.14 us saved of ~1.5 us by inlining ``_drag``)
 @njit(cache=True, inline="always")
@@ -221,33 +253,16 @@ def applied(t, pos, vel, sys, out):
     exact = sys.gravity == GRAV_EXACT
     k1 = mu / (r * r * r)
     w2 = w * w
-    p_frame = 0.0
     # the strings' drag reads contiguous rows (``_strings``, in SIMD lanes): they are copied here,
     # where the positions and velocities are read anyway; column M - 1 of ``air_ws`` is spare
     rows = (sys.env & ENV_AIR) != 0 and sys.air[AIR_STRING] != 0.0
     ws = sys.air_ws
     if rows:
         _z_rows(ws, three, sys.air_fr)
-    for i in range(M):
-        X = pos[i, 0]
-        Y = pos[i, 1]
-        Z = pos[i, 2] if three else 0.0
-        if rows:
-            ws[0, i], ws[1, i], ws[3, i], ws[4, i] = X, Y, vel[i, 0], vel[i, 1]
-            if three:  # a planar state's Z rows are zeros (``_z_rows``): exact zeros
-                ws[2, i], ws[5, i] = Z, vel[i, 2]
-        if exact:
-            gx, gy, gz = exact_difference3(X, Y, Z, mu, r)
-        else:
-            gx, gy, gz = 2.0 * k1 * X, -k1 * Y, -k1 * Z
-            if wdot != 0.0:  # d/dt of the Jacobi function through nu'(t) and r(t)
-                u = 0.5 * k1 * (-2.0 * X * X + Y * Y + Z * Z)
-                p_frame += sys.m[i] * (-wdot * (X * vel[i, 1] - Y * vel[i, 0]) - w * wdot * (X * X + Y * Y)
-                                       - 3.0 * rdot / r * u)
-        out[i, 0] = gx + w2 * X + wdot * Y + 2.0 * w * vel[i, 1]
-        out[i, 1] = gy + w2 * Y - wdot * X - 2.0 * w * vel[i, 0]
-        if three:
-            out[i, 2] = gz
+    if rows and exact and not three:  # the drag's usual case: the loop with its flags as constants
+        p_frame = _gravity_loop(pos, vel, out, ws, sys.m, mu, r, rdot, k1, w, w2, wdot, False, True, True)
+    else:
+        p_frame = _gravity_loop(pos, vel, out, ws, sys.m, mu, r, rdot, k1, w, w2, wdot, three, rows, exact)
     sys.env_pw[1] = p_frame
     if sys.env & ENV_AIR:
         # the air's rotation: the pole in the frame's axes at the argument of latitude nu (the
@@ -382,7 +397,12 @@ def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
             px[i], py[i], vx[i], vy[i] = pos[i, 0], pos[i, 1], vel[i, 0], vel[i, 1]
             if three:  # (as in :func:`applied`)
                 pz[i], vz[i] = pos[i, 2], vel[i, 2]
-    n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH])
+    # ``three`` as a constant: numba compiles a planar loop without the Z terms (the same numbers: a
+    # planar state's Z rows are exact zeros) and the 3D one
+    if three:
+        n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH], True)
+    else:
+        n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH], False)
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     fx[0], fy[0], fz[0], fx[N], fy[N], fz[N] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if n_far:  # strings beyond the series' reach (tethers of many km): the fit's own density
@@ -408,13 +428,15 @@ def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
 
 
 @njit(cache=True, error_model="numpy")
-def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, reach):
+def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, reach, three):
     """The cross-flow drag of strings 1..N-1 from the contiguous rows of ``ws`` (positions and
     velocities 0-5) into its rows 6-11: the force (N, normal to the string), its power (W:
     inertial with exact gravity, rotating-frame with linear), the mid-point's altitude offset (m)
     and the series' density there (kg/m^3); returns how many mid-points lie beyond ``reach`` (m)
     of the series. No branch and no call: LLVM runs it in SIMD lanes (numpy's error model: no
-    zero-division test; IEEE operations, so the numbers are those of the scalar loop)."""
+    zero-division test; IEEE operations, so the numbers are those of the scalar loop). ``three`` is
+    a constant at its calls (two specialisations): the planar loop reads no Z rows, whose exact zeros
+    gave the same numbers."""
     px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     u0x, u0y, u0z, ox, oy, oz, ax, ay, az = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
@@ -422,13 +444,13 @@ def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact,
     for j in range(1, N):
         dx = px[j] - px[j - 1]
         dy = py[j] - py[j - 1]
-        dz = pz[j] - pz[j - 1]
+        dz = pz[j] - pz[j - 1] if three else 0.0
         X = px[j - 1] + 0.5 * dx  # the string's mid-point
         Y = py[j - 1] + 0.5 * dy
-        Z = pz[j - 1] + 0.5 * dz
+        Z = pz[j - 1] + 0.5 * dz if three else 0.0
         vmx = 0.5 * (vx[j] + vx[j - 1])
         vmy = 0.5 * (vy[j] + vy[j - 1])
-        vmz = 0.5 * (vz[j] + vz[j - 1])
+        vmz = 0.5 * (vz[j] + vz[j - 1]) if three else 0.0
         # ``_air_velocity``
         ux, uy, uz = u0x + vmx + (oy * Z - oz * Y), u0y + vmy + (oz * X - ox * Z), u0z + vmz + (ox * Y - oy * X)
         l2 = dx * dx + dy * dy + dz * dz
