@@ -207,7 +207,7 @@ def applied_accel(t, pos, vel, sys, out):
 def _gravity_loop(pos, vel, out, ws, m, mu, r, rdot, k1, w, w2, wdot, three, rows, exact):
     """Gravity and the frame's inertial terms of every body into ``out`` (:func:`applied`), the
     positions and velocities copied into the rows of ``ws`` when ``rows``; returns the frame's power
-    (linear gravity on an eccentric orbit), W/kg summed with the masses ``m``."""
+    (linear gravity on an eccentric orbit, W: ``m`` the masses, kg)."""
     p_frame = 0.0
     for i in range(pos.shape[0]):
         X = pos[i, 0]
@@ -435,8 +435,8 @@ def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact,
     and the series' density there (kg/m^3); returns how many mid-points lie beyond ``reach`` (m)
     of the series. No branch and no call: LLVM runs it in SIMD lanes (numpy's error model: no
     zero-division test; IEEE operations, so the numbers are those of the scalar loop). ``three`` is
-    a constant at its calls (two specialisations): the planar loop reads no Z rows, whose exact zeros
-    gave the same numbers."""
+    a constant at its calls (numba compiles the plane's loop and the 3D one): the planar loop reads no
+    Z rows, whose exact zeros gave the same numbers."""
     px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     u0x, u0y, u0z, ox, oy, oz, ax, ay, az = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
