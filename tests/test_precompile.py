@@ -184,7 +184,7 @@ def test_compiles_of_other_cache_folders_do_not_wait(tmp_path):
 
 
 def test_compile_kernels_waits_for_a_compile_of_its_cache_folder(monkeypatch):
-    folder = pc._cache_folder(INFO)
+    folder = pc._first_cache(INFO)._cache_path
     assert folder is not None and os.path.isdir(folder)
     calls = []
     monkeypatch.setattr(pc, "_compile_all", lambda info, jobs, manifest: calls.append(jobs) or {"compiled": 0})

@@ -127,11 +127,12 @@ def compile_kernels(jobs: int = 2, manifest: Path = MANIFEST) -> dict:
     if info.get("numba") != numba.__version__:
         return {"note": f"nothing compiled ahead: {manifest} was recorded with numba {info.get('numba')}, "
                         f"this is {numba.__version__}; the kernels compile when a run first calls them"}
-    if _cannot_cache(info):
+    cache = _first_cache(info)
+    if type(cache).__name__ == "NullCache":  # numba has nowhere to write it: compiling ahead would be lost
         return {"note": "nothing compiled ahead: numba cannot write its cache here (a read-only install? "
                         "NUMBA_CACHE_DIR names a writable folder); the kernels compile when a run first calls them"}
     byte_compile_package()
-    with one_compile_at_a_time(_cache_folder(info)):
+    with one_compile_at_a_time(getattr(cache, "_cache_path", None)):
         return _compile_all(info, jobs, manifest)
 
 
@@ -177,13 +178,13 @@ def byte_compile_package() -> bool:
     return bool(compileall.compile_dir(str(Path(__file__).resolve().parents[1]), quiet=2, workers=1))
 
 
-def _cache_folder(info: dict) -> str | None:
-    """The folder numba caches the manifest's kernels in (``tetherlib/core/__pycache__``, or under
-    ``NUMBA_CACHE_DIR``), or None when no entry resolves."""
+def _first_cache(info: dict):
+    """numba's cache of the manifest's first kernel that resolves (``_cache_path``: its folder,
+    ``tetherlib/core/__pycache__`` or under ``NUMBA_CACHE_DIR``), or None when no entry resolves."""
     for entry in info["kernels"]:
         found = _resolve(entry, ())
         if found is not None:
-            return getattr(getattr(found[0], "_cache", None), "_cache_path", None)
+            return getattr(found[0], "_cache", None)
     return None
 
 
@@ -215,15 +216,6 @@ def one_compile_at_a_time(folder: str | None):
             yield
         finally:
             fcntl.flock(fh, fcntl.LOCK_UN)
-
-
-def _cannot_cache(info: dict) -> bool:
-    """Whether numba has nowhere to write the kernels' cache (then compiling ahead would be lost)."""
-    for entry in info["kernels"]:
-        found = _resolve(entry, ())
-        if found is not None:
-            return type(getattr(found[0], "_cache", None)).__name__ == "NullCache"
-    return False
 
 
 def _entries(info: dict, way: str) -> list[int]:
