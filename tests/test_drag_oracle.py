@@ -188,6 +188,9 @@ def _oracle_eci(p, sy, pos, vel, t, density):
 
 ROTATING = {
     "equator, e = 0.01": dict(eccentricity=0.01, corotation=True),
+    # a planar state: the plane's loop with the air turning and with it at rest (``_strings``' ``still``)
+    "equator, e = 0.01, planar state": dict(eccentricity=0.01, corotation=True),
+    "equator, e = 0.01, at rest, planar state": dict(eccentricity=0.01),
     "51.6 deg, e = 0.01": dict(eccentricity=0.01, inclination=51.6, corotation=True),
     "97 deg, circular": dict(inclination=97.0, corotation=True),
     "51.6 deg, at rest": dict(inclination=51.6),
@@ -204,7 +207,7 @@ def test_drag_in_air_turning_with_the_earth_is_its_definition(case):
     # exact gravity: the kernel's power is then the inertial one, the oracle's
     p_bare = tl.MAST.with_(n_particles=21, gravity="exact", **{k: v for k, v in changes.items() if k != "corotation"})
     p = p_bare.with_(area_crawler=0.01, atmosphere="constant", air_density=3e-12, **changes)
-    D = 3
+    D = 2 if case.endswith("planar state") else 3
     pos, vel = _state(p, D, seed=11)
     t = 1234.0
     sy = build_system(p, dims=D, t_end=2000.0)

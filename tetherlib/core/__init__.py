@@ -3,7 +3,8 @@
 Modules: ``system`` (the ``System`` tuple and the kernel codes), ``gravity`` (applied
 accelerations), ``rigid`` (the rigid-string chain), ``geometry``, ``dynamics`` (the entry points
 the integrator calls), ``crossing`` (joint-crossing maps), ``dop853`` (the method's table),
-``integrator`` (the event-driven DOP853).
+``integrator`` (the event-driven DOP853), ``jit`` (how the kernels are compiled: without numba's
+reference counting unless they allocate).
 """
 from __future__ import annotations
 

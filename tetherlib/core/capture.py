@@ -19,12 +19,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from .crossing import solve_contact, contact_matrix
 from .geometry import diff3
 from .dynamics import rhs
 from .elastic import string_tension3
+from .jit import allocating_kernel, kernel
 from .rigid import project_velocities
 from .slack import kinetic
 from .system import TETHER_ELASTIC
@@ -34,7 +34,7 @@ FREE_FORWARD = 3
 FREE_BACKWARD = 4
 
 
-@njit(cache=True)
+@allocating_kernel
 def merge(pos, vel, J, sys):
     """Capture the crawler (at particle J) in place: the plastic impact that brings its velocity
     relative to J to zero, then crawler and particle as one body. Returns the kinetic energy the
@@ -74,7 +74,7 @@ def merge(pos, vel, J, sys):
     return ke0 - kinetic(vel, sys.m)
 
 
-@njit(cache=True)
+@kernel
 def unmerge(sys):
     """Let the captured crawler go: particle J's own mass again; returns J."""
     J = sys.capture[0]
@@ -83,7 +83,7 @@ def unmerge(sys):
     return J
 
 
-@njit(cache=True)
+@kernel
 def slide(t, Y, sys, forward, F):
     """The captured crawler's acceleration relative to particle J along string J+1 (forward) or
     toward J-1 along string J (back), m/s^2, were it free to slide there: > 0 lets it go that
@@ -104,7 +104,7 @@ def slide(t, Y, sys, forward, F):
     return g if forward else -g
 
 
-@njit(cache=True)
+@kernel
 def free_measure(t, Y, sys, F):
     """(largest slide measure, its direction: FREE_FORWARD or FREE_BACKWARD); > 0 lets it go.
     A joint next to an end body offers only the string away from it."""
@@ -117,7 +117,7 @@ def free_measure(t, Y, sys, F):
     return gb, FREE_BACKWARD
 
 
-@njit(cache=True)
+@kernel
 def elastic_free_measure(pos, vel, sys):
     """:func:`free_measure` of the elastic tether in closed form, from the positions (M, D), m,
     and velocities (M, D), m/s (D = 2 or 3 columns), of one frame (the Hill frame or the Verlet

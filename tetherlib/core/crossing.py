@@ -19,11 +19,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from . import rigid_drive
 from .drive import profile
 from .geometry import bend_angle, joint_geometry
+from .jit import allocating_kernel, kernel
 from .rigid import project_velocities
 from .system import CROSS_ELASTIC, CROSS_PAPER, DRIVE_SPEED, TETHER_ELASTIC
 
@@ -33,7 +33,7 @@ CROSSED = 0
 STUCK = 1
 
 
-@njit(cache=True)
+@allocating_kernel
 def tether_mobility(pos, J, sys):
     """D x D mobility W of particle J in the tether alone: dv_J = W @ impulse, s/kg (D = 2 or 3
     columns of ``pos``: one unit impulse per component, ``docs/model.md`` 15.5).
@@ -58,14 +58,14 @@ def tether_mobility(pos, J, sys):
     return W
 
 
-@njit(cache=True)
+@kernel
 def _inverse2(a00, a01, a10, a11):
     # a 2x2 inverse by its adjugate, as the planar maps have always computed it
     det = a00 * a11 - a01 * a10
     return a11 / det, -a01 / det, -a10 / det, a00 / det
 
 
-@njit(cache=True)
+@allocating_kernel
 def contact_matrix(pos, J, sys):
     """K = W + I / m_c, how the crawler's velocity relative to particle J answers an internal
     impulse between them (W: :func:`tether_mobility`), s/kg, and K^-1: (K, K^-1), D x D,
@@ -96,7 +96,7 @@ def contact_matrix(pos, J, sys):
     return K, Ki
 
 
-@njit(cache=True)
+@kernel
 def solve_contact(K, Ki, r, out):
     """out = K^-1 r (the planar form as it was: (k11 rx - k01 ry) / det K, ...)."""
     D = K.shape[0]
@@ -114,7 +114,7 @@ def solve_contact(K, Ki, r, out):
         out[a] = s
 
 
-@njit(cache=True)
+@allocating_kernel
 def impulse_crossing(pos, vel, J, forward, sys):
     """Apply the elastic or plastic crossing impulse (``sys.crossing``) at joint J in place.
 
@@ -166,7 +166,7 @@ def impulse_crossing(pos, vel, J, forward, sys):
     return new, sdot, status
 
 
-@njit(cache=True)
+@allocating_kernel
 def paper_crossing(pos, vel, J, forward, sys):
     """The paper's Eqs. 14-15 as printed, then a mass-weighted projection (in place).
 
@@ -235,7 +235,7 @@ def paper_crossing(pos, vel, J, forward, sys):
     return new, ux * ex + uy * ey, CROSSED
 
 
-@njit(cache=True)
+@kernel
 def cross_joint(t, Y, J, forward, sys):
     """The crawler at joint J (time t, s) moves onto the next string: apply ``sys.crossing``.
 
@@ -253,7 +253,7 @@ def cross_joint(t, Y, J, forward, sys):
     return impulse_crossing(pos, vel, J, forward, sys)
 
 
-@njit(cache=True)
+@allocating_kernel
 def speed_crossing(t, pos, vel, J, forward, sys):
     """A speed-driven crawler at joint J (time t, s) keeps its prescribed speed, in place.
 

@@ -28,9 +28,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .geometry import diff3
+from .jit import kernel
 from .system import ACC_CLOCK, ACC_DRIVE_WORK, ACC_FRICTION
 
 # slots of System.drive_par
@@ -47,7 +46,7 @@ PAR_CREEP = 9  #: m/s, creep speed v_s of the regularised Coulomb law
 N_PAR = 10
 
 
-@njit(cache=True)
+@kernel
 def profile(t, par):
     """Prescribed arc length from the mother (m), speed (m/s) and acceleration (m/s^2) at t (s).
 
@@ -71,7 +70,7 @@ def profile(t, par):
             0.5 * V * (1.0 + math.cos(x)), -0.5 * V * math.pi / T * math.sin(x))
 
 
-@njit(cache=True)
+@kernel
 def string_target(t, k, sys):
     """The prescribed fraction u_p of string k at time t and its first two rates (1/s, 1/s^2)."""
     s, v, a = profile(t, sys.drive_par)
@@ -79,7 +78,7 @@ def string_target(t, k, sys):
     return (s - (k - 1) * Lc) / Lc, v / Lc, a / Lc
 
 
-@njit(cache=True)
+@kernel
 def chord(pos, k, N):
     """The crawler's fraction u of string k, the string's unit vector (ex, ey, ez) (ez = 0 for a
     planar array) and length l (m): (u, ex, ey, ez, l)."""
@@ -90,7 +89,7 @@ def chord(pos, k, N):
     return (wx * dx + wy * dy + wz * dz) / l2, dx / ln, dy / ln, dz / ln, ln
 
 
-@njit(cache=True)
+@kernel
 def slip_speed(pos, vel, k, N):
     """Speed of the crawler along e relative to the tether's material point under it, m/s."""
     u, ex, ey, ez, _ = chord(pos, k, N)
@@ -102,7 +101,7 @@ def slip_speed(pos, vel, k, N):
     return s
 
 
-@njit(cache=True)
+@kernel
 def speed_gradients(pos, k, N, u_p):
     """Gradients of chi = w . d - u_p |d|^2 on the crawler, p_k and p_{k-1} as 9 components
     (gc, gk, gm), the layout of ``geometry.crawler_row`` (Z parts 0 for a planar array), m:
@@ -113,7 +112,7 @@ def speed_gradients(pos, k, N, u_p):
             -(wx + dx) + 2.0 * u_p * dx, -(wy + dy) + 2.0 * u_p * dy, -(wz + dz) + 2.0 * u_p * dz)
 
 
-@njit(cache=True)
+@kernel
 def speed_value(pos, k, N, u_p):
     """chi = w . d - u_p |d|^2, m^2."""
     dx, dy, dz = diff3(pos, k, k - 1)
@@ -121,14 +120,14 @@ def speed_value(pos, k, N, u_p):
     return wx * dx + wy * dy + wz * dz - u_p * (dx * dx + dy * dy + dz * dz)
 
 
-@njit(cache=True)
+@kernel
 def speed_velocity_target(pos, k, N, du):
     """What G qdot must equal (G the gradient of chi): du_p/dt |d|^2, m^2/s."""
     dx, dy, dz = diff3(pos, k, k - 1)
     return du * (dx * dx + dy * dy + dz * dz)
 
 
-@njit(cache=True)
+@kernel
 def speed_gamma(pos, vel, k, N, u_p, du, ddu):
     """gamma of chi: G q'' = gamma, the velocity and explicit-time terms of chi'', m^2/s^2."""
     dx, dy, dz = diff3(pos, k, k - 1)
@@ -140,7 +139,7 @@ def speed_gamma(pos, vel, k, N, u_p, du, ddu):
              - 2.0 * u_p * (ddx * ddx + ddy * ddy + ddz * ddz))
 
 
-@njit(cache=True)
+@kernel
 def speed_residual(t, pos, k, sys):
     """Distance of the crawler from its prescribed place along string k, |chi| / |d|, m."""
     N = sys.minv.shape[0] - 1
@@ -149,7 +148,7 @@ def speed_residual(t, pos, k, sys):
     return abs(speed_value(pos, k, N, u_p)) / math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-@njit(cache=True)
+@kernel
 def add_pair(pos, k, sys, f, acc):
     """Add the accelerations of a tangential pair: f e on the crawler, -(1-u) f e on p_{k-1} and
     -u f e on p_k (f in N, > 0 pushes the crawler toward the subsatellite)."""
@@ -168,7 +167,7 @@ def add_pair(pos, k, sys, f, acc):
         acc[k, 2] -= minv[k] * u * f * ez
 
 
-@njit(cache=True)
+@kernel
 def known_forces(pos, vel, k, sys):
     """(thrust, viscous friction) on the crawler along e, N: F and -c sdot."""
     N = sys.minv.shape[0] - 1
@@ -176,7 +175,7 @@ def known_forces(pos, vel, k, sys):
     return par[PAR_THRUST], -par[PAR_VISCOUS] * slip_speed(pos, vel, k, N)
 
 
-@njit(cache=True)
+@kernel
 def coulomb(lam0, beta, ell, sdot, par):
     """Coulomb friction f (N, along e on the crawler) consistent with the normal force it causes.
 
@@ -198,7 +197,7 @@ def coulomb(lam0, beta, ell, sdot, par):
     return a * abs(lam0) / den
 
 
-@njit(cache=True)
+@kernel
 def coulomb2(l01, l02, b1, b2, ell, sdot, par):
     """Coulomb friction f (N, along e) consistent with the 3D crawler's normal force.
 
@@ -220,7 +219,7 @@ def coulomb2(l01, l02, b1, b2, ell, sdot, par):
     return a * coulomb_root(a, l01, l02, b1, b2)
 
 
-@njit(cache=True)
+@kernel
 def coulomb_root(a, l01, l02, b1, b2):
     """The smaller g >= 0 with g = |lam0 + a beta g| (g = |lam_c|, the crawler's multipliers'
     norm at the consistent friction f = a g; a in m, beta in 1/m), the root of the quadratic of
@@ -239,20 +238,20 @@ def coulomb_root(a, l01, l02, b1, b2):
     return (ap + disc) / A
 
 
-@njit(cache=True)
+@kernel
 def clock(Y, sys):
     """The drive's clock: the time integrated in the state's ``ACC_CLOCK`` slot, s."""
     M = sys.minv.shape[0]
     return Y[2 * M + ACC_CLOCK[0], ACC_CLOCK[1]]
 
 
-@njit(cache=True)
+@kernel
 def has_clock(Y, sys):
     """Whether the state Y carries the accumulator rows (and with them the clock)."""
     return Y.shape[0] > 2 * sys.minv.shape[0] + ACC_CLOCK[0]
 
 
-@njit(cache=True)
+@kernel
 def accumulate(Y, F, k, sys):
     """Write the clock's rate (1) and the drive's and friction's powers (W) into F's accumulator
     rows, from the forces of the last solve (the last two slots of ``sys.lam``)."""
@@ -268,7 +267,7 @@ def accumulate(Y, F, k, sys):
     F[2 * M + ACC_FRICTION[0], ACC_FRICTION[1]] = -sys.lam[force_slot(sys) + 1] * sd
 
 
-@njit(cache=True)
+@kernel
 def force_slot(sys):
     """Index in ``sys.lam`` of the drive force (N); the friction force is the next one: the last
     two slots, after the strings' and the crawler's D - 1 multipliers (N, N + 1 planar; N + 1,

@@ -15,15 +15,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from . import drive, elastic, elastic_drive, rigid, rigid_drive
 from .geometry import diff3, z_of
+from .jit import allocating_kernel, kernel
 from .monitor import MODE_CAPTURE, MODE_TAUT
 from .system import ACC_AIR, ACC_DISSIPATED, ACC_FRAME, DRIVE_NONE, DRIVE_SPEED, TETHER_ELASTIC, TETHER_SLACK
 
 
-@njit(cache=True)
+@kernel
 def _rigid_accel(t, pos, vel, k, sys, acc):
     # the free crawler keeps the rigid chain's own solve: its numbers stay bit-identical
     if sys.drive == DRIVE_NONE or k == 0:
@@ -32,7 +32,7 @@ def _rigid_accel(t, pos, vel, k, sys, acc):
         rigid_drive.accel(t, pos, vel, k, sys, acc)
 
 
-@njit(cache=True)
+@kernel
 def rhs(t, Y, F, k, sys):
     """Time derivative of the state Y (shape (2M + n_acc, D), D = 2 or 3) at time t (s) into F; a
     crawler captured at joint J (``sys.capture``) moves with particle J: its row copies J's."""
@@ -48,20 +48,19 @@ def rhs(t, Y, F, k, sys):
             F[M + M - 1, c] = F[M + J, c]
 
 
-@njit(cache=True)
+@kernel
 def _rhs(t, Y, F, k, sys):
     if sys.tether == TETHER_ELASTIC:
-        if sys.drive == DRIVE_NONE or k == 0:
-            elastic.rhs(t, Y, F, k, sys)
-            if sys.drive != DRIVE_NONE:  # a driven run without a crawler on a string: the clock
-                drive.accumulate(Y, F, k, sys)
-            return
         M = sys.minv.shape[0]
         _velocities(Y, F, M)
-        power = elastic_drive.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
-        drive.accumulate(Y, F, k, sys)
-        if F.shape[0] > 2 * M + ACC_DISSIPATED[0]:
+        if sys.drive == DRIVE_NONE or k == 0:
+            power = elastic.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
+        else:
+            power = elastic_drive.accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
+        if F.shape[0] > 2 * M + ACC_DISSIPATED[0]:  # the power dissipated in the strings
             F[2 * M + ACC_DISSIPATED[0], ACC_DISSIPATED[1]] = power
+        if sys.drive != DRIVE_NONE:  # (without a crawler on a string, the clock alone)
+            drive.accumulate(Y, F, k, sys)
         return
     M = sys.minv.shape[0]
     _velocities(Y, F, M)
@@ -74,7 +73,7 @@ def _rhs(t, Y, F, k, sys):
     drive.accumulate(Y, F, k, sys)
 
 
-@njit(cache=True)
+@kernel
 def _velocities(Y, F, M):
     # dq/dt = v, and zero rates for the accumulator rows; explicit loops: numba's slice
     # assignment costs as much as the rest of the wrapper at N ~ 100
@@ -86,13 +85,13 @@ def _velocities(Y, F, M):
             F[i, c] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def string_coordinate(p0x, p0y, p1x, p1y, cx, cy, sys, k):
     """:func:`string_coordinate3` in the orbit plane (Z = 0), m."""
     return string_coordinate3(p0x, p0y, 0.0, p1x, p1y, 0.0, cx, cy, 0.0, sys, k)
 
 
-@njit(cache=True)
+@kernel
 def string_coordinate3(p0x, p0y, p0z, p1x, p1y, p1z, cx, cy, cz, sys, k):
     """Position of the crawler along its string k from the string's first particle p0 to p1, m.
 
@@ -111,7 +110,7 @@ def string_coordinate3(p0x, p0y, p0z, p1x, p1y, p1z, cx, cy, cz, sys, k):
     return wd / math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-@njit(cache=True)
+@kernel
 def crawler_sigma(pos, k, sys):
     """``string_coordinate3`` of the crawler on string k for the positions ``pos`` (M, D), m."""
     N = sys.minv.shape[0] - 1
@@ -119,7 +118,7 @@ def crawler_sigma(pos, k, sys):
                               pos[N, 0], pos[N, 1], z_of(pos, N), sys, k)
 
 
-@njit(cache=True)
+@kernel
 def residual(Y, k, sys):
     """Largest constraint violation of the positions in Y, m."""
     if sys.tether == TETHER_ELASTIC:
@@ -133,7 +132,7 @@ def residual(Y, k, sys):
     return rigid.residual(Y[:sys.minv.shape[0]], k, sys.Lc)
 
 
-@njit(cache=True)
+@kernel
 def sync_capture(Y, sys):
     """A captured crawler (``sys.capture``) is where particle J is and moves with it: its rows
     set to J's after anything that changed J's alone (a projection, an impulse)."""
@@ -145,7 +144,7 @@ def sync_capture(Y, sys):
             Y[2 * M - 1, c] = Y[M + J, c]
 
 
-@njit(cache=True)
+@kernel
 def restore(Y, k, sys, tol):
     """Project positions (Newton, up to 5 iterations) and velocities back onto the constraints
     (a captured crawler kept on its joint); returns the positions' residual after it, m."""
@@ -154,7 +153,7 @@ def restore(Y, k, sys, tol):
     return r
 
 
-@njit(cache=True)
+@kernel
 def _restore(Y, k, sys, tol):
     M = sys.minv.shape[0]
     if sys.tether == TETHER_ELASTIC:
@@ -171,7 +170,7 @@ def _restore(Y, k, sys, tol):
     return r
 
 
-@njit(cache=True)
+@kernel
 def tensions(t, Y, k, sys, acc, out):
     """String tensions (N-1,) of state Y into ``out``, N; ``acc`` is (M, D) scratch."""
     M = sys.minv.shape[0]
@@ -185,7 +184,7 @@ def tensions(t, Y, k, sys, acc, out):
         out[j - 1] = -sys.lam[j - 1] * math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-@njit(cache=True)
+@kernel
 def _set_modes(sys, modes, i):
     # the mode of sample i (``monitor.write_mode`` rows): the capture and the string modes
     J = sys.capture[0]
@@ -199,7 +198,7 @@ def _set_modes(sys, modes, i):
         sys.taut[j] = modes[i, MODE_TAUT + j]
 
 
-@njit(cache=True)
+@allocating_kernel
 def diagnose(ts, Ys, ks, sys, tension, sigma, res, modes):
     """Per stored sample (times ``ts``, s): string tensions (N), the crawler's sigma on its
     string (m; NaN without a crawler) and the constraint residual (m); ``modes`` the run's mode
@@ -216,7 +215,7 @@ def diagnose(ts, Ys, ks, sys, tension, sigma, res, modes):
             res[i] = max(res[i], drive.speed_residual(ts[i], Ys[i, :M], k, sys))
 
 
-@njit(cache=True)
+@allocating_kernel
 def drive_forces(ts, Ys, ks, sys, force, friction, modes):
     """Per stored sample: the drive's force and the friction force on the crawler along its
     string (N; > 0 toward the subsatellite; 0 without a drive or a crawler); ``modes`` as in

@@ -16,27 +16,25 @@ plane; two rows (d_k x w) . a_i in 3D, ``docs/model.md`` 15.4), free to slide al
 sigma = Lc (w . d_k) / |d_k|^2 (0 at particle k-1, Lc at particle k), so that s = (k-1) Lc + sigma
 is arc length of unstretched tether from the mother. States have 2 (planar) or 3 columns (X, Y,
 Z); one code path, Z = 0 read for a planar array (``docs/model.md`` 15.9). The power the clipped damping force takes
-out, sum_j (T_j - T_el,j) dl_j/dt >= 0, is integrated in the ACC_DISSIPATED accumulator.
+out, sum_j (T_j - T_el,j) dl_j/dt >= 0, is integrated in the ACC_DISSIPATED accumulator (``dynamics.rhs``).
 """
 from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .geometry import (add_row, crawler_axes, crawler_row, crawler_row_gamma, crawler_row_value, diff3,
                        line_distance, row_corner, row_times)
 from .environment import applied_accel
-from .system import ACC_DISSIPATED
+from .jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def string_tension(dx, dy, dvx, dvy, k_axial, Lc, c):
     """:func:`string_tension3` of a string in the orbit plane."""
     return string_tension3(dx, dy, 0.0, dvx, dvy, 0.0, k_axial, Lc, c)
 
 
-@njit(cache=True)
+@kernel
 def string_tension3(dx, dy, dz, dvx, dvy, dvz, k_axial, Lc, c):
     """A string d = (dx, dy, dz) (m) stretching at d' = (dvx, dvy, dvz) (m/s), of stiffness k_axial
     (N/m), unstretched length Lc (m) and damping c (N s/m): (tension, its elastic part (N), length
@@ -56,7 +54,7 @@ def string_tension3(dx, dy, dz, dvx, dvy, dvz, k_axial, Lc, c):
     return T, elastic, ln, rate
 
 
-@njit(cache=True)
+@kernel
 def string_forces(pos, vel, sys, acc, fdamp, taut):
     """Add every string's pull to the accelerations; return the power dissipated, W.
 
@@ -104,7 +102,7 @@ def string_forces(pos, vel, sys, acc, fdamp, taut):
     return power
 
 
-@njit(cache=True)
+@kernel
 def _solve_rows(c11, c12, c22, r1, r2, three):
     # the crawler rows' 1x1 (plane) or 2x2 (3D) system, its corner [[c11, c12], [c12, c22]]
     if not three:
@@ -113,7 +111,7 @@ def _solve_rows(c11, c12, c22, r1, r2, three):
     return (r1 * c22 - c12 * r2) / det, (c11 * r2 - c12 * r1) / det
 
 
-@njit(cache=True)
+@kernel
 def crawler_constraint(pos, vel, k, sys, acc):
     """Enforce the crawler rows' psi_i'' = 0 (crawler on the chord of string k) with their
     multipliers (one in the plane, two in 3D), added to ``acc``; returns them (l1, l2)."""
@@ -136,7 +134,7 @@ def crawler_constraint(pos, vel, k, sys, acc):
     return l1, l2
 
 
-@njit(cache=True)
+@kernel
 def accel(t, pos, vel, k, sys, acc):
     """Accelerations (M, D) of the elastic tether and the crawler; returns the dissipated power, W.
 
@@ -156,20 +154,7 @@ def accel(t, pos, vel, k, sys, acc):
     return power
 
 
-@njit(cache=True)
-def rhs(t, Y, F, k, sys):
-    """Time derivative of the state (2M + n_acc, D) into F, the dissipated power included
-    (when F has the accumulator rows; a bare (2M, D) state gets the motion only)."""
-    M = sys.minv.shape[0]
-    F[:M] = Y[M:2 * M]
-    F[2 * M:] = 0.0
-    power = accel(t, Y[:M], Y[M:2 * M], k, sys, F[M:2 * M])
-    row, col = ACC_DISSIPATED
-    if F.shape[0] > 2 * M + row:
-        F[2 * M + row, col] = power
-
-
-@njit(cache=True)
+@kernel
 def tensions(Y, sys, out):
     """String tensions (N-1,) of the state into ``out``, N (zero where slack)."""
     M = sys.minv.shape[0]
@@ -179,7 +164,7 @@ def tensions(Y, sys, out):
         out[j - 1] = string_tension3(dx, dy, dz, dvx, dvy, dvz, sys.k_axial, sys.Lc, sys.c_damp[j - 1])[0]
 
 
-@njit(cache=True)
+@kernel
 def residual(pos, k):
     """Distance of the crawler from the chord of its string, m (0 without a crawler)."""
     if k == 0:
@@ -187,7 +172,7 @@ def residual(pos, k):
     return line_distance(pos, k, pos.shape[0] - 1)
 
 
-@njit(cache=True)
+@kernel
 def restore(pos, vel, k, sys, tol, max_iter):
     """Mass-weighted projection of the crawler rows (positions, then velocities) in place; the
     rows' axes are those of each iterate.

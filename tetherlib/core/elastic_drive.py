@@ -13,15 +13,14 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from . import drive, elastic
 from .environment import applied_accel
 from .geometry import add_row, crawler_axes, crawler_row, crawler_row_gamma, crawler_row_value, row_corner, row_times
+from .jit import kernel
 from .system import DRIVE_SPEED
 
 
-@njit(cache=True)
+@kernel
 def _pair_response(pos, k, sys, g):
     """g . (accelerations of a unit tangential pair): how a pair moves the row g, 1/kg."""
     N = pos.shape[0] - 1
@@ -31,7 +30,7 @@ def _pair_response(pos, k, sys, g):
             - minv[k - 1] * (1.0 - u) * (g[6] * ex + g[7] * ey + g[8] * ez))
 
 
-@njit(cache=True)
+@kernel
 def _rows(pos, k, N):
     a = crawler_axes(pos, k)
     g1 = crawler_row(pos, k, N, a[0], a[1], a[2])
@@ -39,7 +38,7 @@ def _rows(pos, k, N):
     return a, g1, g2
 
 
-@njit(cache=True)
+@kernel
 def _solve_driven(minv, k, N, g1, g2, g, r1, r2, rd, three):
     """The crawler rows and the speed row: [[C, c_d], [c_d^T, c_dd]] [l; l_d] = [r; r_d]. In the
     plane today's 2x2 formula; in 3D the crawler's 2x2 block bordered by the drive's row."""
@@ -61,7 +60,7 @@ def _solve_driven(minv, k, N, g1, g2, g, r1, r2, rd, three):
     return z1 - ld * y1, z2 - ld * y2, ld
 
 
-@njit(cache=True)
+@kernel
 def _solve2(c11, c12, c22, r1, r2):
     # the crawler's two rows; decoupled (c12 = 0: a planar state) as the plane's 1x1, bit for bit
     if c12 == 0.0:
@@ -69,7 +68,7 @@ def _solve2(c11, c12, c22, r1, r2):
     return elastic._solve_rows(c11, c12, c22, r1, r2, True)
 
 
-@njit(cache=True)
+@kernel
 def _add(minv, k, N, g1, g2, g, l1, l2, ld, out, three):
     add_row(minv, k, N, g1, l1, out)
     if three:
@@ -77,7 +76,7 @@ def _add(minv, k, N, g1, g2, g, l1, l2, ld, out, three):
     add_row(minv, k, N, g, ld, out)
 
 
-@njit(cache=True)
+@kernel
 def accel(t, pos, vel, k, sys, acc):
     """Accelerations of the driven elastic system (crawler on string k > 0; positions (M, D))
     into ``acc``; returns the strings' dissipated power (W). ``sys.lam[N-1]`` (and ``[N]`` in
@@ -137,7 +136,7 @@ def accel(t, pos, vel, k, sys, acc):
     return power
 
 
-@njit(cache=True)
+@kernel
 def residual(t, pos, k, sys):
     """Distance of the crawler from its chord and, with the speed drive, from its prescribed
     place along the string, m."""
@@ -147,7 +146,7 @@ def residual(t, pos, k, sys):
     return r
 
 
-@njit(cache=True)
+@kernel
 def restore(pos, vel, k, sys, t, tol, max_iter):
     """Mass-weighted projection onto the crawler rows and chi = 0 (positions, Newton; the rows'
     axes those of each iterate) and onto their rates (velocities; chi's rate is the prescribed

@@ -25,11 +25,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from .gravity import applied as gravity_applied
 from .gravity import exact_difference3
 from . import j2
+from .jit import kernel
 from .system import ENV_AIR, ENV_J2, ENV_ORBIT, GRAV_EXACT
 
 #: slots of ``System.orbit``
@@ -54,7 +54,7 @@ FR_ZROWS = 17
 AIR_FR_SLOTS = 18
 
 
-@njit(cache=True)
+@kernel
 def reference_state(t, orbit, mu):
     """(r (m), r' (m/s), nu' (rad/s), nu'' (rad/s^2), nu (rad)) of the reference Keplerian orbit at
     t (s), ``orbit`` = [a (m), e, mean motion (rad/s), mean anomaly at t = 0 (rad)]."""
@@ -78,7 +78,7 @@ def reference_state(t, orbit, mu):
     return r, rdot, nudot, -2.0 * rdot * nudot / r, nu + 2.0 * math.pi * turns
 
 
-@njit(cache=True)
+@kernel
 def reference_states(ts, orbit, mu, out):
     """:func:`reference_state` at every time of ``ts`` (s) into ``out`` (n, 5)."""
     for i in range(ts.shape[0]):
@@ -103,7 +103,7 @@ def density_blocks(coef: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@kernel
 def _clenshaw(x, coef, start, K):
     b1 = 0.0
     b2 = 0.0
@@ -112,7 +112,7 @@ def _clenshaw(x, coef, start, K):
     return x * b1 - b2 + coef[start]
 
 
-@njit(cache=True)
+@kernel
 def log_density(h, air, coef):
     """Natural log of the air density (kg/m^3) at altitude h (m): the Chebyshev series of the run's
     band (the first block of ``coef``; ``tetherlib.model.atmosphere.fit_band``: smooth, so that bodies
@@ -122,7 +122,7 @@ def log_density(h, air, coef):
     return _clenshaw(x, coef, 0, coef.shape[0] // (TAYLOR_TERMS + 1))
 
 
-@njit(cache=True)
+@kernel
 def taylor(h_ref, air, coef):
     """ln rho at h_ref (m) and its Taylor coefficients there, (d^k ln rho / dh^k) / k! (m^-k) for
     k = 1 .. TAYLOR_TERMS (= 4; zeros beyond the band's ends, where the fit is held constant)."""
@@ -131,14 +131,24 @@ def taylor(h_ref, air, coef):
     inside = -1.0 <= x <= 1.0
     x = min(max(x, -1.0), 1.0)
     w = 1.0 / air[AIR_HW]
-    l0 = _clenshaw(x, coef, 0, K)
+    # the five Clenshaw recurrences of ``_clenshaw`` side by side: each is a chain of dependent
+    # operations, and one loop lets them overlap (the same operations in the same order: the same
+    # numbers); on an eccentric orbit this runs at every call (0.13 us of the drag's ~1 us at N = 101)
+    a1 = a2 = b1 = b2 = c1 = c2 = d1 = d2 = e1 = e2 = 0.0
+    for j in range(K - 1, 0, -1):
+        a1, a2 = 2.0 * x * a1 - a2 + coef[j], a1
+        b1, b2 = 2.0 * x * b1 - b2 + coef[K + j], b1
+        c1, c2 = 2.0 * x * c1 - c2 + coef[2 * K + j], c1
+        d1, d2 = 2.0 * x * d1 - d2 + coef[3 * K + j], d1
+        e1, e2 = 2.0 * x * e1 - e2 + coef[4 * K + j], e1
+    l0 = x * a1 - a2 + coef[0]
     if not inside:
         return l0, 0.0, 0.0, 0.0, 0.0
-    return (l0, _clenshaw(x, coef, K, K) * w, _clenshaw(x, coef, 2 * K, K) * w * w / 2.0,
-            _clenshaw(x, coef, 3 * K, K) * w * w * w / 6.0, _clenshaw(x, coef, 4 * K, K) * w * w * w * w / 24.0)
+    return (l0, (x * b1 - b2 + coef[K]) * w, (x * c1 - c2 + coef[2 * K]) * w * w / 2.0,
+            (x * d1 - d2 + coef[3 * K]) * w * w * w / 6.0, (x * e1 - e2 + coef[4 * K]) * w * w * w * w / 24.0)
 
 
-@njit(cache=True)
+@kernel
 def _density_series(t4):
     # rho(h_ref + dh) / rho(h_ref) = exp(c1 dh + .. + c4 dh^4) = 1 + b1 dh + .. + b6 dh^6, from
     # f' = q' f: k b_k = sum_i i c_i b_(k-i). One polynomial per body instead of the Taylor
@@ -154,21 +164,21 @@ def _density_series(t4):
     return b1, b2, b3, b4, b5, b6
 
 
-@njit(cache=True)
+@kernel
 def _offset(X, s, inv2r, invr):
     # |R + rho| - |R| = X + s / (2 (r + X)) - ...  (s = Y^2 + Z^2) without cancellation; for
     # offsets ~1 km the terms left out are ~s^2 / 8 r^3 and s X^2 / 2 r^3: ~1e-9 m; no division
     return X + s * inv2r * (1.0 - X * invr)
 
 
-@njit(cache=True)
+@kernel
 def _air_velocity(X, Y, Z, vx, vy, vz, fr):
     # velocity relative to the air in the rotating axes: U0 + v + Om x rho (``air_frame``)
     return (fr[0] + vx + (fr[4] * Z - fr[5] * Y), fr[1] + vy + (fr[5] * X - fr[3] * Z),
             fr[2] + vz + (fr[3] * Y - fr[4] * X))
 
 
-@njit(cache=True)
+@kernel
 def _air_power(X, Y, Z, fx, fy, fz, r, fr):
     # F . (A x P), P = (r + X, Y, Z): the work rate of the force F on the air's motion there
     Px = r + X
@@ -176,7 +186,7 @@ def _air_power(X, Y, Z, fx, fy, fz, r, fr):
             + fz * (fr[6] * Y - fr[7] * Px))
 
 
-@njit(cache=True)
+@kernel
 def air_frame(r, rdot, vt, wx, wz, ax, ay, az, fr):
     """The air seen from the rotating axes, into ``fr`` (9,): a body's velocity relative to the air
     is U0 + v + Om x rho with U0 = fr[0:3] (m/s) and Om = fr[3:6] (rad/s); A = fr[6:9] (rad/s)
@@ -190,7 +200,7 @@ def air_frame(r, rdot, vt, wx, wz, ax, ay, az, fr):
     fr[6], fr[7], fr[8] = ax, ay, az
 
 
-@njit(cache=True)
+@kernel
 def applied_accel(t, pos, vel, sys, out):
     """Applied accelerations (M, D) at time t (s): ``gravity.applied`` on a circular orbit without
     air (``sys.env`` = 0), :func:`applied` otherwise."""
@@ -203,7 +213,7 @@ def applied_accel(t, pos, vel, sys, out):
 # inlined at numba's IR level: called with the flags as constants, it is a loop of its own without
 # their tests (measured at N = 101, the planar exact-gravity loop with the strings' rows: ~0.1 us of
 # the ~2.1 us of ``applied`` with drag; the numbers are the same)
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _gravity_loop(pos, vel, out, ws, m, mu, r, rdot, k1, w, w2, wdot, three, rows, exact):
     """Gravity and the frame's inertial terms of every body into ``out`` (:func:`applied`), the
     positions and velocities copied into the rows of ``ws`` when ``rows``; returns the frame's power
@@ -234,7 +244,7 @@ def _gravity_loop(pos, vel, out, ws, m, mu, r, rdot, k1, w, w2, wdot, three, row
 
 # inlined into its callers at numba's IR level, as :func:`_drag` is into it (measured at N = 101,
 # the drag's kernel timed alone: 0.10-0.14 us saved of ~1.5 us by inlining ``_drag``)
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def applied(t, pos, vel, sys, out):
     """Accelerations (M, D) of gravity, the eccentric frame's inertial terms and drag, m/s^2;
     the powers the balance books into ``sys.env_pw`` (module docstring)."""
@@ -281,7 +291,7 @@ def applied(t, pos, vel, sys, out):
         sys.env_pw[0] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def _z_rows(ws, three, fr):
     # a planar state (D = 2) reads zeros from the Z rows: set them once, after a 3-column state
     # (the same System used for both) or never
@@ -293,7 +303,7 @@ def _z_rows(ws, three, fr):
         fr[FR_ZROWS] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def _drag_j2(pos, vel, sys, out):
     """Drag in the J2 frame (``tetherlib.core.j2``, whose ``frame`` filled ``sys.j2_ws`` for this t):
     the origin's velocity (r', h / r, 0), omega = (wx, 0, wz), the pole's components along the axes
@@ -310,7 +320,7 @@ def _drag_j2(pos, vel, sys, out):
     return _drag(pos, vel, sys, out, r, fr, True, True)
 
 
-@njit(cache=True)
+@kernel
 def _series_at(h_ref, air, coef, fr):
     # rho0 and the series' coefficients at h_ref, kept in ``fr`` from the last call: on a circular
     # orbit h_ref never changes, and recomputing them was ~0.09 us of the ~1.3 us drag at N = 101
@@ -325,17 +335,17 @@ def _series_at(h_ref, air, coef, fr):
             fr[FR_RHO0 + 6])
 
 
-@njit(cache=True)
+@kernel
 def _series(dh, b1, b2, b3, b4, b5, b6):
     return 1.0 + dh * (b1 + dh * (b2 + dh * (b3 + dh * (b4 + dh * (b5 + dh * b6)))))
 
 
-@njit(cache=True, inline="never")
+@kernel(inline="never")
 def _far(h, air, coef):
     return math.exp(log_density(h, air, coef))
 
 
-@njit(cache=True)
+@kernel
 def _rho(h_ref, dh, rho0, b1, b2, b3, b4, b5, b6, air, coef):
     # rho0 times the series of ``_density_series`` within the reach where it holds;
     # beyond it (tethers of many kilometres, fits of high degree) the band's own series
@@ -344,7 +354,7 @@ def _rho(h_ref, dh, rho0, b1, b2, b3, b4, b5, b6, air, coef):
     return rho0 * _series(dh, b1, b2, b3, b4, b5, b6)
 
 
-@njit(cache=True)
+@kernel
 def density_near(h_ref, dh, air, coef):
     """Air density (kg/m^3) the drag kernel uses at altitude h_ref + dh (m) for a reference orbit
     at altitude h_ref (m)."""
@@ -353,7 +363,7 @@ def density_near(h_ref, dh, air, coef):
     return _rho(h_ref, dh, math.exp(t4[0]), b1, b2, b3, b4, b5, b6, air, coef)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
     """Add the drag accelerations to ``out``; returns the drag's power (module docstring), W.
     ``r`` (m) the reference orbit's radius, ``fr`` the air in the rotating axes (:func:`air_frame`);
@@ -400,9 +410,15 @@ def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
     # ``three`` as a constant: numba compiles a planar loop without the Z terms (the same numbers: a
     # planar state's Z rows are exact zeros) and the 3D one
     if three:
-        n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH], True)
+        n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH], True,
+                         False)
+    elif fr[2] == 0.0 and fr[3] == 0.0 and fr[4] == 0.0 and fr[6] == 0.0 and fr[7] == 0.0 and fr[8] == 0.0:
+        # the air at rest in the inertial frame, seen in the orbit's plane (a planar run's usual case)
+        n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH], False,
+                         True)
     else:
-        n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH], False)
+        n_far = _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, air[AIR_REACH], False,
+                         False)
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     fx[0], fy[0], fz[0], fx[N], fy[N], fz[N] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if n_far:  # strings beyond the series' reach (tethers of many km): the fit's own density
@@ -427,8 +443,8 @@ def _drag(pos, vel, sys, out, r, fr, exact, copy_rows):
     return power
 
 
-@njit(cache=True, error_model="numpy")
-def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, reach, three):
+@kernel(error_model="numpy")
+def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact, reach, three, still):
     """The cross-flow drag of strings 1..N-1 from the contiguous rows of ``ws`` (positions and
     velocities 0-5) into its rows 6-11: the force (N, normal to the string), its power (W:
     inertial with exact gravity, rotating-frame with linear), the mid-point's altitude offset (m)
@@ -436,7 +452,9 @@ def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact,
     of the series. No branch and no call: LLVM runs it in SIMD lanes (numpy's error model: no
     zero-division test; IEEE operations, so the numbers are those of the scalar loop). ``three`` is
     a constant at its calls (numba compiles the plane's loop and the 3D one): the planar loop reads no
-    Z rows, whose exact zeros gave the same numbers."""
+    Z rows, whose exact zeros gave the same numbers. So is ``still`` (planar only): the air at rest
+    in the inertial frame (``fr``'s out-of-plane terms and the air's rotation zeros); its loop leaves
+    out the terms that are then exact zeros (the same numbers, to the sign of a zero)."""
     px, py, pz, vx, vy, vz = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     fx, fy, fz, pw, dh, rho = ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
     u0x, u0y, u0z, ox, oy, oz, ax, ay, az = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
@@ -451,20 +469,30 @@ def _strings(ws, N, cs, r, fr, rho0, b1, b2, b3, b4, b5, b6, inv2r, invr, exact,
         vmx = 0.5 * (vx[j] + vx[j - 1])
         vmy = 0.5 * (vy[j] + vy[j - 1])
         vmz = 0.5 * (vz[j] + vz[j - 1]) if three else 0.0
-        # ``_air_velocity``
-        ux, uy, uz = u0x + vmx + (oy * Z - oz * Y), u0y + vmy + (oz * X - ox * Z), u0z + vmz + (ox * Y - oy * X)
-        l2 = dx * dx + dy * dy + dz * dz
-        ud = ux * dx + uy * dy + uz * dz
-        # l |u_n| = sqrt(l^2 |u|^2 - (u . d)^2): one square root for the length and the speed
-        lun = math.sqrt(max(l2 * (ux * ux + uy * uy + uz * uz) - ud * ud, 0.0))
+        if still:  # ``_air_velocity`` with Om = (0, 0, oz) and U0 = (u0x, u0y, 0)
+            ux, uy = u0x + vmx - oz * Y, u0y + vmy + oz * X
+            l2 = dx * dx + dy * dy
+            ud = ux * dx + uy * dy
+            lun = math.sqrt(max(l2 * (ux * ux + uy * uy) - ud * ud, 0.0))
+        else:  # ``_air_velocity``
+            ux, uy, uz = u0x + vmx + (oy * Z - oz * Y), u0y + vmy + (oz * X - ox * Z), u0z + vmz + (ox * Y - oy * X)
+            l2 = dx * dx + dy * dy + dz * dz
+            ud = ux * dx + uy * dy + uz * dz
+            # l |u_n| = sqrt(l^2 |u|^2 - (u . d)^2): one square root for the length and the speed
+            lun = math.sqrt(max(l2 * (ux * ux + uy * uy + uz * uz) - ud * ud, 0.0))
         g = ud / l2 if l2 > 0.0 else 0.0
         h = _offset(X, Y * Y + Z * Z, inv2r, invr)
         rj = rho0 * _series(h, b1, b2, b3, b4, b5, b6)
         c = -cs * lun * rj
-        f1, f2, f3 = c * (ux - g * dx), c * (uy - g * dy), c * (uz - g * dz)
-        fx[j], fy[j], fz[j], dh[j], rho[j] = f1, f2, f3, h, rj
-        Px = r + X  # the work at the mid-point's inertial velocity u + A x P (``_air_power``)
-        pa = f1 * (ay * Z - az * Y) + f2 * (az * Px - ax * Z) + f3 * (ax * Y - ay * Px)
-        pw[j] = (f1 * ux + f2 * uy + f3 * uz + pa) if exact else (f1 * vmx + f2 * vmy + f3 * vmz)
+        if still:  # the work at the mid-point's inertial velocity u (A = 0)
+            f1, f2 = c * (ux - g * dx), c * (uy - g * dy)
+            fx[j], fy[j], fz[j], dh[j], rho[j] = f1, f2, 0.0, h, rj
+            pw[j] = (f1 * ux + f2 * uy) if exact else (f1 * vmx + f2 * vmy)
+        else:
+            f1, f2, f3 = c * (ux - g * dx), c * (uy - g * dy), c * (uz - g * dz)
+            fx[j], fy[j], fz[j], dh[j], rho[j] = f1, f2, f3, h, rj
+            Px = r + X  # the work at the mid-point's inertial velocity u + A x P (``_air_power``)
+            pa = f1 * (ay * Z - az * Y) + f2 * (az * Px - ax * Z) + f3 * (ax * Y - ay * Px)
+            pw[j] = (f1 * ux + f2 * uy + f3 * uz + pa) if exact else (f1 * vmx + f2 * vmy + f3 * vmz)
         n_far += abs(h) > reach
     return n_far

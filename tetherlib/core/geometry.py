@@ -8,19 +8,18 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import kernel
 #: the planar crawler row's axis: a_1 = Z (section 15.4), its row d_k x w . Z the planar psi
 PLANAR_AXES = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
 
 
-@njit(cache=True)
+@kernel
 def z_of(a, i):
     """Z component of row i of a (., 2) or (., 3) array: 0 in the plane."""
     return a[i, 2] if a.shape[1] == 3 else 0.0
 
 
-@njit(cache=True)
+@kernel
 def diff3(a, i, j):
     """Row i minus row j of a (., 2) or (., 3) array as three components (Z = 0 in the plane)."""
     if a.shape[1] == 3:
@@ -28,13 +27,13 @@ def diff3(a, i, j):
     return a[i, 0] - a[j, 0], a[i, 1] - a[j, 1], 0.0
 
 
-@njit(cache=True)
+@kernel
 def crawler_rows(pos):
     """Number of the crawler's constraint rows: 1 in the plane, 2 in 3D (``docs/model.md`` 15.4)."""
     return pos.shape[1] - 1
 
 
-@njit(cache=True)
+@kernel
 def crawler_axes(pos, k):
     """The crawler rows' two unit axes a_1, a_2 (perpendicular to string k) as a 6-tuple.
 
@@ -59,7 +58,7 @@ def crawler_axes(pos, k):
     return (ax, ay, az, ey * az - ez * ay, ez * ax - ex * az, ex * ay - ey * ax)
 
 
-@njit(cache=True)
+@kernel
 def crawler_row(pos, k, N, ax, ay, az):
     """Gradients of the crawler row psi = (d_k x w) . a (a fixed; w = c - p_{k-1}) on the
     crawler, p_k and p_{k-1}, as 9 components (gc, gk, gm), m:
@@ -72,7 +71,7 @@ def crawler_row(pos, k, N, ax, ay, az):
             uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax)
 
 
-@njit(cache=True)
+@kernel
 def row_corner(minv, k, N, g, h):
     """g M^-1 h^T for two crawler rows (9 gradient components each)."""
     return (minv[N] * (g[0] * h[0] + g[1] * h[1] + g[2] * h[2])
@@ -80,7 +79,7 @@ def row_corner(minv, k, N, g, h):
             + minv[k - 1] * (g[6] * h[6] + g[7] * h[7] + g[8] * h[8]))
 
 
-@njit(cache=True)
+@kernel
 def row_times(k, N, g, v):
     """g . v for a crawler row g (9 components) and velocities or accelerations v (M, D)."""
     s = (g[0] * v[N, 0] + g[1] * v[N, 1] + g[3] * v[k, 0] + g[4] * v[k, 1]
@@ -90,7 +89,7 @@ def row_times(k, N, g, v):
     return s
 
 
-@njit(cache=True)
+@kernel
 def add_row(minv, k, N, g, lam, out):
     """out += M^-1 g^T lam for a crawler row g (9 components)."""
     out[N, 0] += minv[N] * lam * g[0]
@@ -105,7 +104,7 @@ def add_row(minv, k, N, g, lam, out):
         out[k - 1, 2] += minv[k - 1] * lam * g[8]
 
 
-@njit(cache=True)
+@kernel
 def crawler_row_gamma(vel, k, N, ax, ay, az):
     """The velocity term of the row (d x w) . a: psi'' = G acc + 2 (d' x w') . a, so G acc = gamma
     with gamma = -2 (d' x w') . a (m^2/s^2)."""
@@ -114,7 +113,7 @@ def crawler_row_gamma(vel, k, N, ax, ay, az):
     return -2.0 * ((ddy * dwz - ddz * dwy) * ax + (ddz * dwx - ddx * dwz) * ay + (ddx * dwy - ddy * dwx) * az)
 
 
-@njit(cache=True)
+@kernel
 def crawler_row_value(pos, k, N, ax, ay, az):
     """The row's value psi = (d_k x w) . a, m^2."""
     dx, dy, dz = diff3(pos, k, k - 1)
@@ -122,7 +121,7 @@ def crawler_row_value(pos, k, N, ax, ay, az):
     return (dy * wz - dz * wy) * ax + (dz * wx - dx * wz) * ay + (dx * wy - dy * wx) * az
 
 
-@njit(cache=True)
+@kernel
 def crawler_gradients(pos, k, N):
     """The planar row's gradients (gcx, gcy, gkx, gky, gmx, gmy): :func:`crawler_row` with a = Z
     for a planar array (the kernels not yet converted to three components call this)."""
@@ -130,13 +129,13 @@ def crawler_gradients(pos, k, N):
     return (g[0], g[1], g[3], g[4], g[6], g[7])
 
 
-@njit(cache=True)
+@kernel
 def crawler_gamma(vel, k, N):
     """The planar row's velocity term: :func:`crawler_row_gamma` with a = Z (m^2/s^2)."""
     return crawler_row_gamma(vel, k, N, 0.0, 0.0, 1.0)
 
 
-@njit(cache=True)
+@kernel
 def line_distance(pos, k, N):
     """The crawler's distance from the line of string k, |d_k x w| / |d_k|, m."""
     dx, dy, dz = diff3(pos, k, k - 1)
@@ -149,14 +148,14 @@ def line_distance(pos, k, N):
     return math.sqrt(cx * cx + cy * cy + cz * cz) / math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-@njit(cache=True)
+@kernel
 def string_length2(pos, j):
     """|d_j|^2 of string j (particles j-1, j), m^2."""
     dx, dy, dz = diff3(pos, j, j - 1)
     return dx * dx + dy * dy + dz * dz
 
 
-@njit(cache=True)
+@kernel
 def joint_geometry(pos, J, forward):
     """Old and new string indices and the unit vector (3 components) of the new string (toward
     larger s): (old, new, ex, ey, ez)."""
@@ -169,7 +168,7 @@ def joint_geometry(pos, J, forward):
     return old, new, ex / ln, ey / ln, ez / ln
 
 
-@njit(cache=True)
+@kernel
 def bend_angle(pos, old, new):
     """Angle from string ``old`` to string ``new``, rad: about the bend axis d_old x d_new, signed
     by that axis' Z component (in the plane: the signed angle about the orbit normal)."""

@@ -7,19 +7,18 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import kernel
 from .system import GRAV_EXACT
 
 
-@njit(cache=True)
+@kernel
 def exact_difference(X, Y, mu, R0):
     """Inverse-square gravity at (R0 + X, Y, 0) minus that at (R0, 0, 0), (X, Y) components, m/s^2."""
     gx, gy, _ = exact_difference3(X, Y, 0.0, mu, R0)
     return gx, gy
 
 
-@njit(cache=True)
+@kernel
 def exact_difference3(X, Y, Z, mu, R0):
     """Inverse-square gravity at (R0 + X, Y, Z) minus that at (R0, 0, 0), m/s^2, without
     cancellation (``docs/model.md`` 15.2); for Z = 0 bit for bit the planar field (Z * Z adds 0)."""
@@ -32,7 +31,7 @@ def exact_difference3(X, Y, Z, mu, R0):
     return -mu * (X * inv_r3 + R0 * dinv), -mu * Y * inv_r3, -mu * Z * inv_r3
 
 
-@njit(cache=True)
+@kernel
 def applied(pos, vel, n, mu, R0, gravity, out):
     """Acceleration of every body (M, D) under gravity (code ``gravity``) and the frame's inertial
     terms, m/s^2; n the mean motion (rad/s), mu (m^3/s^2), R0 the reference radius (m).
@@ -60,13 +59,13 @@ def applied(pos, vel, n, mu, R0, gravity, out):
             out[i, 2] = gz
 
 
-@njit(cache=True)
+@kernel
 def applied_accel(pos, vel, sys, out):
     """:func:`applied` with the scalars of ``sys``."""
     applied(pos, vel, sys.n, sys.mu, sys.R0, sys.gravity, out)
 
 
-@njit(cache=True)
+@kernel
 def gravity_difference(pos, sys, out):
     """Gravity at each body minus gravity at the reference point, m/s^2, in the Hill axes.
 

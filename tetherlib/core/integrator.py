@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from typing import NamedTuple
 
@@ -22,6 +21,7 @@ from .dynamics import crawler_sigma, residual, restore, rhs, string_coordinate3
 from .geometry import diff3, z_of
 from . import capture as cc
 from . import slack as sl
+from .jit import allocating_kernel, kernel
 from .monitor import (MON_LOSS, MON_MARKS, MON_N_PIVOT, MON_N_RELEASE, MON_N_SNAP, MON_SLACK_J, MON_SLACK_T,
                       mark_target,
                       n_marks, slack_measure, watching_slack, write_mode)
@@ -99,7 +99,7 @@ MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 
 
-@njit(cache=True)
+@kernel
 def _err_norm(K, h, Y, Ynew, rtol, atol_pos, atol_vel, atol_acc, M, E3, E5):
     M2 = Y.shape[0]
     D = Y.shape[1]
@@ -125,7 +125,7 @@ def _err_norm(K, h, Y, Ynew, rtol, atol_pos, atol_vel, atol_acc, M, E3, E5):
     return abs(h) * s5 / math.sqrt((s5 + 0.01 * s3) * (2 * M2))
 
 
-@njit(cache=True)
+@kernel
 def _stage(K, s, Y, h, A, out):
     # explicit loops: numba would allocate a temporary for every `out += c * K[j]`
     for i in range(Y.shape[0]):
@@ -136,7 +136,7 @@ def _stage(K, s, Y, h, A, out):
             out[i, c] = Y[i, c] + h * acc
 
 
-@njit(cache=True)
+@allocating_kernel
 def _dense_coeffs(K, t, Y, Ynew, h, A, C, D, Fd, tmp, k, sys):
     """Extra stages and the 7 interpolation coefficients of DOP853's dense output."""
     for s in range(N_STAGES + 1, 16):
@@ -153,7 +153,7 @@ def _dense_coeffs(K, t, Y, Ynew, h, A, C, D, Fd, tmp, k, sys):
                 Fd[3 + r] += (h * D[r, s]) * K[s]
 
 
-@njit(cache=True)
+@kernel
 def _dense_eval(Fd, Y, x, out):
     out[:, :] = 0.0
     for i in range(6, -1, -1):
@@ -165,7 +165,7 @@ def _dense_eval(Fd, Y, x, out):
     out += Y
 
 
-@njit(cache=True)
+@kernel
 def _dense_sigma(Fd, Y, x, k, N, rows, sys):
     # Evaluates only the three bodies that define sigma; rows is a (3, D) scratch array.
     idx = (k - 1, k, N)
@@ -176,7 +176,7 @@ def _dense_sigma(Fd, Y, x, k, N, rows, sys):
                               rows[2, 0], rows[2, 1], z_of(rows, 2), sys, k)
 
 
-@njit(cache=True)
+@kernel
 def _locate(Fd, Y, k, N, target, a, b, ga, gb, rows, sys):
     """Root of sigma(x) - target in [a, b] (ga, gb of opposite signs) by the Illinois method.
 
@@ -213,7 +213,7 @@ N_SCAN = 16
 ROUND_OFF = 1e-11
 
 
-@njit(cache=True)
+@kernel
 def _on_string(sig, Lc):
     # a crawler beyond an end of its string by round-off only is on that end
     if -ROUND_OFF * Lc <= sig < 0.0:
@@ -223,7 +223,7 @@ def _on_string(sig, Lc):
     return sig
 
 
-@njit(cache=True)
+@kernel
 def _find_event(Fd, Y, k, N, Lc, sig0, rows, sys):
     """First time in the step at which the crawler leaves its string, by scanning the dense output.
 
@@ -272,7 +272,7 @@ def _find_event(Fd, Y, k, N, Lc, sig0, rows, sys):
     return REACHED_T_STOP, 1.0
 
 
-@njit(cache=True)
+@kernel
 def _past_end_before(Fd, Y, k, N, Lc, sig0, x_m, rows, sys):
     """(EVENT_FORWARD or EVENT_BACKWARD, x) of the crossing before fraction x_m if the crawler is
     beyond an end of its string there (having begun the step inside it, sigma = sig0), else
@@ -287,7 +287,7 @@ def _past_end_before(Fd, Y, k, N, Lc, sig0, x_m, rows, sys):
     return status, _locate(Fd, Y, k, N, target, 0.0, x_m, sig0 - target, s_m - target, rows, sys)
 
 
-@njit(cache=True)
+@kernel
 def _dense_rate(Fd, Y, x, k, N):
     """The sign-carrying rate of sigma on the dense output at fraction x: the crawler's velocity
     relative to particle k-1 along the chord of string k (m/s times the chord's length, m)."""
@@ -299,7 +299,7 @@ def _dense_rate(Fd, Y, x, k, N):
     return r
 
 
-@njit(cache=True)
+@kernel
 def _dense_at(Fd, Y, x, i, c):
     """Row i, column c of the dense output at fraction x (what ``_dense_eval`` gives there)."""
     v = 0.0
@@ -312,7 +312,7 @@ def _dense_at(Fd, Y, x, i, c):
     return v + Y[i, c]
 
 
-@njit(cache=True)
+@kernel
 def _hidden_excursion(Fd, Y, k, N, Lc, xa, sa, xb, rows, sys):
     """An excursion past an end of the string and back between two scan points xa < xb at which
     the crawler is on it (sigma(xa) = sa): where sigma's rate turns from toward an end to away
@@ -350,7 +350,7 @@ def _hidden_excursion(Fd, Y, k, N, Lc, xa, sa, xb, rows, sys):
     return status, _locate(Fd, Y, k, N, target, xa, x_ext, sa - target, s_ext - target, rows, sys)
 
 
-@njit(cache=True)
+@kernel
 def _along(Y, F, k, M, sys):
     # sigma rate and acceleration of the crawler relative to particle k-1, along string k
     # (for the elastic tether scaled to material metres: a bound for the event scan, not exact)
@@ -367,7 +367,7 @@ def _along(Y, F, k, M, sys):
     return v, a
 
 
-@njit(cache=True)
+@kernel
 def _slack_at(Fd, Y, x, t, hh, k, sys, state, F):
     """The slack measure (``monitor.slack_measure``) on the dense output at fraction x."""
     _dense_eval(Fd, Y, x, state)
@@ -376,7 +376,7 @@ def _slack_at(Fd, Y, x, t, hh, k, sys, state, F):
     return slack_measure(state[:sys.minv.shape[0]], sys)
 
 
-@njit(cache=True)
+@kernel
 def _locate_slack(Fd, Y, t, hh, k, sys, state, F, g0, g1):
     """Fraction of the step at which the slack measure turns positive (g0 <= 0 < g1), by the
     Illinois method on the dense output; returns (x on the slack side, the string there)."""
@@ -402,7 +402,7 @@ def _locate_slack(Fd, Y, t, hh, k, sys, state, F, g0, g1):
     return b, _slack_at(Fd, Y, b, t, hh, k, sys, state, F)[1]
 
 
-@njit(cache=True)
+@kernel
 def _dense_point(Fd, Y, x, i):
     """Row i (a position or velocity, 2 components) of the dense output at fraction x."""
     out0 = 0.0
@@ -419,7 +419,7 @@ def _dense_point(Fd, Y, x, i):
     return out0 + Y[i, 0], out1 + Y[i, 1]
 
 
-@njit(cache=True)
+@kernel
 def _excess(Fd, Y, x, j, L2):
     # (l_j^2 - Lc^2) / 2 of string j on the dense output at fraction x, m^2
     ax, ay = _dense_point(Fd, Y, x, j - 1)
@@ -430,7 +430,7 @@ def _excess(Fd, Y, x, j, L2):
     return 0.5 * (e - L2)
 
 
-@njit(cache=True)
+@kernel
 def _dense_z(Fd, Y, x, i):
     # the third component of row i of the dense output at fraction x (3D states)
     out = 0.0
@@ -440,7 +440,7 @@ def _dense_z(Fd, Y, x, i):
     return out + Y[i, 2]
 
 
-@njit(cache=True)
+@kernel
 def _snap_candidates(Y, Ynew, hh, sys, cand):
     """Mark in ``cand`` the slack strings that may pass Lc within the step from Y to Ynew (of
     length hh, s): past Lc at its end, or near enough that their rate at either end could take
@@ -463,7 +463,7 @@ def _snap_candidates(Y, Ynew, hh, sys, cand):
     return n
 
 
-@njit(cache=True)
+@kernel
 def _locate_snap(Fd, Y, sys, cand):
     """The earliest fraction of the step at which a candidate slack string (``cand``) reaches Lc
     (its excess passes ``slack.SNAP_TOL``), on its near side, and the string; (2.0, 0) if none
@@ -526,7 +526,7 @@ def _locate_snap(Fd, Y, sys, cand):
     return best, jb
 
 
-@njit(cache=True)
+@kernel
 def _locate_release(Fd, Y, t, hh, k, sys, state, F, x_max):
     """The earliest fraction of the step (below x_max) at which a taut string's tension turns
     negative (``slack.release_measure`` > 0, on its far side) and the string, by bisection on the
@@ -552,7 +552,7 @@ def _locate_release(Fd, Y, t, hh, k, sys, state, F, x_max):
     return b, sl.release_measure(state[:M], sys)[1]
 
 
-@njit(cache=True)
+@kernel
 def _locate_free(Fd, Y, t, hh, sys, state, F, x_max):
     """The earliest fraction of the step (below x_max) at which the captured crawler is let go
     (``capture.free_measure`` > 0, on its far side) and which way, by bisection on the dense
@@ -574,7 +574,7 @@ def _locate_free(Fd, Y, t, hh, sys, state, F, x_max):
     return b, cc.free_measure(t + b * hh, state, sys, F)[1]
 
 
-@njit(cache=True)
+@allocating_kernel
 def _settle_start(t, Y, k, sys, mon, closed, acc):
     """The slack tether at the start of a segment (t = 0, after a crossing): its modes settled
     (a crossing's jump can load a string into compression); releases counted and the first
@@ -606,7 +606,7 @@ def settle_state(t, Y, k, sys, mon, closed, acc):
     return _settle_start(t, Y, k, sys, mon, closed, acc)
 
 
-@njit(cache=True)
+@kernel
 def _switch(t, Y, k, sys, mon, closed, acc, kind, j):
     """Apply the slack tether's event of ``kind`` on string j at time t (s) to the state Y in
     place: the modes, the impact's velocities, the loss ledger and the counts; False on failure."""
@@ -632,7 +632,7 @@ def _switch(t, Y, k, sys, mon, closed, acc, kind, j):
     return piv >= 0
 
 
-@njit(cache=True)
+@kernel
 def _mark_fraction(Fd, Y, k, N, tgt, sig0, rows, sys):
     """First fraction of the step at which sigma passes ``tgt`` on the dense output (scanned at
     N_SCAN points, then located), or 2.0 if it does not."""
@@ -646,7 +646,7 @@ def _mark_fraction(Fd, Y, k, N, tgt, sig0, rows, sys):
     return 2.0
 
 
-@njit(cache=True)
+@allocating_kernel
 def integrate_segment(t0, Y0, t_stop, h0, k, sys, ctl, max_steps, t_out, out_Y, i_out, mon, out_mode):
     """Integrate from (t0, Y0) with the crawler on string k until t_stop or a joint.
 

@@ -27,9 +27,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from .gravity import exact_difference3
+from .jit import kernel
 
 #: slots of ``System.j2_par``: node spacing (s), J2, the central body's equatorial radius (m),
 #: number of intervals of the table
@@ -41,7 +41,7 @@ WS_R, WS_V, WS_A, WS_J, WS_X, WS_Y, WS_Z, WS_RH, WS_W, WS_WD, WS_RES = range(11)
 WS_ROWS = 11
 
 
-@njit(cache=True)
+@kernel
 def accel_j2(x, y, z, mu, j2, re):
     """The J2 part of gravity at the ECI point (x, y, z) (m), m/s^2 (the pole along z):
     -grad of mu J2 re^2 (3 z^2 / r^2 - 1) / (2 r^3)."""
@@ -51,14 +51,14 @@ def accel_j2(x, y, z, mu, j2, re):
     return k * x * (1.0 - 5.0 * w), k * y * (1.0 - 5.0 * w), k * z * (3.0 - 5.0 * w)
 
 
-@njit(cache=True)
+@kernel
 def potential_j2(x, y, z, mu, j2, re):
     """The J2 part of the gravitational potential at (x, y, z) (m), J/kg (``accel_j2`` = -grad)."""
     r2 = x * x + y * y + z * z
     return 0.5 * mu * j2 * re * re * (3.0 * z * z / r2 - 1.0) / (r2 * math.sqrt(r2))
 
 
-@njit(cache=True)
+@kernel
 def gravity_and_jerk(p, v, mu, j2, re, a, jk):
     """Central + J2 gravity a (m/s^2) at the ECI point p and its rate of change jk = (grad g) v
     (m/s^3) along the velocity v, into ``a`` and ``jk`` (3,)."""
@@ -78,12 +78,12 @@ def gravity_and_jerk(p, v, mu, j2, re, a, jk):
         jk[i] = c * v[i] - 3.0 * c * p[i] * rv / r2 + kd * p[i] * f[i] + k * (v[i] * f[i] - 5.0 * p[i] * wd)
 
 
-@njit(cache=True)
+@kernel
 def _cross(a, b):
     return a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
 
 
-@njit(cache=True)
+@kernel
 def frame(t, tab, par, mu, ws):
     """The origin's motion and the LVLH frame at t (s) from the table into ``ws`` (rows ``WS_*``)."""
     dt = par[J2_DT]
@@ -140,14 +140,14 @@ def frame(t, tab, par, mu, ws):
         ws[WS_RES, col] = ex * ws[row, 0] + ey * ws[row, 1] + ez * ws[row, 2]
 
 
-@njit(cache=True)
+@kernel
 def frames(ts, tab, par, mu, out):
     """:func:`frame` at every time of ``ts`` (s) into ``out`` (n, WS_ROWS, 3)."""
     for i in range(ts.shape[0]):
         frame(ts[i], tab, par, mu, out[i])
 
 
-@njit(cache=True)
+@kernel
 def applied(t, pos, vel, sys, out):
     """Accelerations (M, 3) in the LVLH frame of the J2 reference orbit, m/s^2: gravity (central
     + J2) minus the origin's acceleration, and the frame's inertial terms (module docstring)."""

@@ -24,9 +24,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from .geometry import string_length2
+from .jit import kernel
 from .system import TETHER_ELASTIC, TETHER_SLACK
 
 MON_SLACK_T = 0
@@ -49,7 +49,7 @@ def new_monitor(marks) -> np.ndarray:
     return mon
 
 
-@njit(cache=True)
+@kernel
 def mark_target(mon, i, k, Lc):
     """Mark i as a position along string k (m from particle k-1), or NaN when it is not strictly
     inside that string (a mark on a joint is the driver's) or it has been reached already."""
@@ -62,18 +62,18 @@ def mark_target(mon, i, k, Lc):
     return np.nan
 
 
-@njit(cache=True)
+@kernel
 def n_marks(mon):
     return (mon.shape[0] - MON_MARKS) // 2
 
 
-@njit(cache=True)
+@kernel
 def watching_slack(mon):
     """True while the first slack string has not been seen."""
     return math.isnan(mon[MON_SLACK_T])
 
 
-@njit(cache=True)
+@kernel
 def slack_gap(pos, sys):
     """The elastic tether's slack measure from positions alone: max_j (Lc^2 - l_j^2) / 2 (m^2),
     > 0 when some string is not stretched; and that string (1..N-1)."""
@@ -88,7 +88,7 @@ def slack_gap(pos, sys):
     return worst, jw
 
 
-@njit(cache=True)
+@kernel
 def compression(pos, lam, n_strings):
     """The rigid tether's compression measure from the multipliers of the last solve: the largest
     -T_j = lam_j l_j (N), > 0 when some string pushes; and that string (1..N-1)."""
@@ -109,14 +109,14 @@ MODE_CAPTURE = 1
 MODE_TAUT = 2
 
 
-@njit(cache=True)
+@kernel
 def mode_columns(sys):
     """Columns of a run's per-sample mode record (``write_mode``): the loss ledger, the capture
     joint, then (slack tether) the taut flag of every string."""
     return MODE_TAUT + (sys.taut.shape[0] if sys.tether == TETHER_SLACK else 0)
 
 
-@njit(cache=True)
+@kernel
 def write_mode(mon, sys, out):
     """The mode of the run now into one row ``out`` of its per-sample record."""
     out[MODE_LOSS] = mon[MON_LOSS]
@@ -125,7 +125,7 @@ def write_mode(mon, sys, out):
         out[MODE_TAUT + j] = sys.taut[j]
 
 
-@njit(cache=True)
+@kernel
 def slack_measure(pos, sys):
     """The tether model's slack measure of positions ``pos`` whose multipliers (rigid) are in
     ``sys.lam`` from a solve at these positions: (value, string); value > 0 means slack."""

@@ -17,16 +17,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from .geometry import (PLANAR_AXES, add_row, crawler_axes, crawler_row, crawler_row_gamma, crawler_row_value,
                        diff3, line_distance, row_corner, row_times)
 from . import environment
 from .gravity import applied
+from .jit import allocating_kernel, kernel
 from .system import TETHER_SLACK
 
 
-@njit(cache=True)
+@kernel
 def _border(pos, minv, k, N, g, col):
     """The border column (J_strings M^-1 G^T) of one crawler row with gradients g (9 components)
     into col (its three non-zeros; col zero elsewhere already)."""
@@ -41,7 +41,7 @@ def _border(pos, minv, k, N, g, col):
         col[k] = -minv[k] * (ux * g[3] + uy * g[4] + uz * g[5])
 
 
-@njit(cache=True)
+@kernel
 def assemble_rows(pos, minv, k, axes, diag, off, b1, b2):
     """Fill the tridiagonal (diag, off) and the border columns b1 (and, in 3D, b2) of
     J M^-1 J^T for the crawler rows with axes ``axes`` (``geometry.crawler_axes``); return the
@@ -56,7 +56,7 @@ def assemble_rows(pos, minv, k, axes, diag, off, b1, b2):
     return _crawler_block(pos, minv, k, g1, g2, b1, b2)
 
 
-@njit(cache=True)
+@kernel
 def _string_block(pos, vel, acc, minv, diag, off, b1, b2, rhs, with_rhs):
     """The string block of J M^-1 J^T (diag, off), the border columns zeroed, and with
     ``with_rhs`` the strings' right-hand side gamma_j - (J acc)_j = -|d_j'|^2 - d_j . (a_j - a_{j-1})
@@ -85,7 +85,7 @@ def _string_block(pos, vel, acc, minv, diag, off, b1, b2, rhs, with_rhs):
             dx, dy, dz = ex, ey, ez
 
 
-@njit(cache=True)
+@kernel
 def _crawler_block(pos, minv, k, g1, g2, b1, b2):
     """The crawler rows' border columns (b2 in 3D only) and corner (c11, c12, c22) from their
     gradients g1, g2 (9 components each; g2 unused in the plane)."""
@@ -98,14 +98,14 @@ def _crawler_block(pos, minv, k, g1, g2, b1, b2):
     return c11, row_corner(minv, k, N, g1, g2), row_corner(minv, k, N, g2, g2)
 
 
-@njit(cache=True)
+@kernel
 def assemble(pos, minv, k, diag, off, bvec):
     """The planar :func:`assemble_rows` (one crawler row, a_1 = Z): fill diag, off, bvec; return
     the corner. For the kernels not yet converted to three components (planar arrays only)."""
     return assemble_rows(pos, minv, k, PLANAR_AXES, diag, off, bvec, bvec)[0]
 
 
-@njit(cache=True)
+@kernel
 def masked(sys):
     """True when the chain has slack strings (the slack tether, ``tetherlib.core.slack``)."""
     if sys.tether != TETHER_SLACK:
@@ -116,7 +116,7 @@ def masked(sys):
     return False
 
 
-@njit(cache=True)
+@kernel
 def mask_rows(taut, diag, off, bvec, rhs):
     """Replace the rows of slack strings (``taut`` 0) by the identity: zero multiplier, no
     coupling to their neighbours; the chain falls apart into its taut pieces."""
@@ -132,7 +132,7 @@ def mask_rows(taut, diag, off, bvec, rhs):
             rhs[j] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def solve_rows(diag, off, b1, b2, c11, c12, c22, nb, k, rhs, r1, r2, cp, x2, x3):
     """Solve [[T, B], [B^T, C]] [lam; l] = [rhs; r] in O(N) with nb = 0, 1 or 2 border columns
     B = (b1, b2), corner C = [[c11, c12], [c12, c22]], r = (r1, r2).
@@ -206,7 +206,7 @@ def solve_rows(diag, off, b1, b2, c11, c12, c22, nb, k, rhs, r1, r2, cp, x2, x3)
     return l1, l2
 
 
-@njit(cache=True)
+@kernel
 def solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2):
     """Solve [[T, b], [b^T, corner]] [lam; lam_c] = [rhs; rc] in O(N): :func:`solve_rows` with
     one border column. ``rhs`` is overwritten by the string multipliers; the crawler multiplier
@@ -214,7 +214,7 @@ def solve_bordered(diag, off, bvec, corner, k, rhs, rc, cp, x2):
     return solve_rows(diag, off, bvec, bvec, corner, 0.0, 1.0, 1, k, rhs, rc, 0.0, cp, x2, x2)[0]
 
 
-@njit(cache=True)
+@kernel
 def apply_rows(pos, minv, k, axes, lam, l1, l2, out):
     """out += M^-1 J^T [lam; l1, l2]  (accelerations, or velocity changes for impulses); the
     crawler rows with axes ``axes``, l2 (the out-of-plane row) only in 3D."""
@@ -226,7 +226,7 @@ def apply_rows(pos, minv, k, axes, lam, l1, l2, out):
             add_row(minv, k, N, crawler_row(pos, k, N, axes[3], axes[4], axes[5]), l2, out)
 
 
-@njit(cache=True)
+@kernel
 def _apply_strings(pos, minv, lam, out):
     """out += M^-1 J_strings^T lam."""
     N = pos.shape[0] - 1
@@ -243,13 +243,13 @@ def _apply_strings(pos, minv, lam, out):
             out[j - 1, 2] -= minv[j - 1] * lj * dz
 
 
-@njit(cache=True)
+@kernel
 def apply_constraint_forces(pos, minv, k, lam, lam_c, out):
     """out += M^-1 J^T [lam; lam_c]: the planar :func:`apply_rows` (one crawler row, a_1 = Z)."""
     apply_rows(pos, minv, k, PLANAR_AXES, lam, lam_c, 0.0, out)
 
 
-@njit(cache=True)
+@kernel
 def strings_times(pos, v, out):
     """out[:N-1] = J_strings v (m^2/s for velocities)."""
     N = pos.shape[0] - 1
@@ -262,7 +262,7 @@ def strings_times(pos, v, out):
         out[j - 1] = s
 
 
-@njit(cache=True)
+@kernel
 def rows_times(pos, k, axes, v):
     """(J_psi1 v, J_psi2 v) of the crawler rows with axes ``axes`` ((0, 0) if k == 0; the second
     0 in the plane)."""
@@ -275,19 +275,21 @@ def rows_times(pos, k, axes, v):
     return r1, row_times(k, N, crawler_row(pos, k, N, axes[3], axes[4], axes[5]), v)
 
 
-@njit(cache=True)
+@kernel
 def jacobian_times(pos, k, v, out):
     """out[:N-1] = J_strings v, returns J_crawler v (0 if k == 0): the planar row (a_1 = Z)."""
     strings_times(pos, v, out)
     return rows_times(pos, k, PLANAR_AXES, v)[0]
 
 
-@njit(cache=True)
+@kernel
 def _axes(pos, k):
     return crawler_axes(pos, k) if k > 0 else PLANAR_AXES
 
 
-@njit(cache=True)
+# inlined at numba's IR level: views of ``ws`` made in the caller, counted as the caller counts
+# (returned from a kernel without counting into one with it, their release would free ``ws``)
+@kernel(inline="always")
 def _columns(ws, three):
     # the second border column and its sweep (3D) in work rows 5, 6
     if three:
@@ -295,7 +297,7 @@ def _columns(ws, three):
     return ws[2], ws[4]
 
 
-@njit(cache=True)
+@kernel
 def accel(t, pos, vel, k, sys, acc):
     """Accelerations of every body (into ``acc``) and the multipliers (into ``sys.lam``), O(N).
 
@@ -346,7 +348,7 @@ def accel(t, pos, vel, k, sys, acc):
             add_row(minv, k, N, g2, l2, acc)
 
 
-@njit(cache=True)
+@kernel
 def residual(pos, k, Lc):
     """Largest constraint violation, m: string length error or crawler distance from its string."""
     N = pos.shape[0] - 1
@@ -363,7 +365,7 @@ def residual(pos, k, Lc):
     return worst
 
 
-@njit(cache=True)
+@kernel
 def project_velocities(pos, vel, k, sys):
     """Mass-weighted projection of the velocities onto J v = 0 (in place).
 
@@ -391,7 +393,7 @@ def project_velocities(pos, vel, k, sys):
     apply_rows(pos, minv, k, axes, rhs, l1, l2, vel)
 
 
-@njit(cache=True)
+@allocating_kernel
 def project_positions(pos, k, sys, tol, max_iter):
     """Mass-weighted Newton projection of the positions onto the constraints (in place); the
     crawler rows' axes are those of each iterate.
@@ -433,7 +435,7 @@ def project_positions(pos, k, sys, tol, max_iter):
     return chain_residual(pos, k, sys) if mask else residual(pos, k, Lc)
 
 
-@njit(cache=True)
+@kernel
 def chain_residual(pos, k, sys):
     """Largest violation, m, of the constraints in force: the taut strings' lengths (every
     string but the slack tether's slack ones, which may be shorter, never longer), the crawler's

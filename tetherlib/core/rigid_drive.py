@@ -25,16 +25,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from . import drive, rigid
 from .environment import applied_accel
 from .geometry import (add_row, crawler_axes, crawler_row, crawler_row_gamma, crawler_row_value, diff3, row_corner,
                        row_times)
+from .jit import allocating_kernel, kernel
 from .system import DRIVE_SPEED
 
 
-@njit(cache=True)
+# inlined at numba's IR level: views of ``ws`` made in the caller, counted as the caller counts
+# (returned from a kernel without counting into one with it, their release would free ``ws``)
+@kernel(inline="always")
 def _cols(ws, three):
     """Work rows: (b2, x3, the drive's (or the unit pair's) column b_d, its solution x_d). In the
     plane b2, x3 are unused and b_d, x_d are rows 5, 6; in 3D b2, x3 are rows 5, 6 (as in
@@ -44,7 +46,7 @@ def _cols(ws, three):
     return ws[2], ws[4], ws[5], ws[6]
 
 
-@njit(cache=True)
+@kernel
 def _rows(pos, k, N, axes):
     """The crawler rows' gradients (9 components each; the second = the first, unused, in the
     plane)."""
@@ -53,7 +55,7 @@ def _rows(pos, k, N, axes):
     return g1, g2
 
 
-@njit(cache=True)
+@kernel
 def mask_driven(sys, ws, three, rhs):
     """The slack tether's slack strings out of the solve (``rigid.mask_rows``), every border
     column included."""
@@ -66,7 +68,7 @@ def mask_driven(sys, ws, three, rhs):
                 b2[j] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def _zero(col, lo, hi):
     for j in range(lo, hi):
         if col[j] != 0.0:
@@ -74,7 +76,7 @@ def _zero(col, lo, hi):
     return True
 
 
-@njit(cache=True)
+@kernel
 def solve_driven(ws, three, k, c11, c12, c22, c1d, c2d, cdd, rhs, r1, r2, rd):
     """Solve the strings' system bordered by the crawler's rows (D - 1) and the drive's row (b_d
     in ``_cols``) in O(N); ``rhs`` is overwritten by the string multipliers; returns
@@ -106,7 +108,7 @@ def solve_driven(ws, three, k, c11, c12, c22, c1d, c2d, cdd, rhs, r1, r2, rd):
     return l1 - ld * y1, l2 - ld * y2, ld
 
 
-@njit(cache=True)
+@kernel
 def driven_block(pos, minv, k, g1, g2, gd, ws, three):
     """The crawler rows' and the drive row's border columns and corners (strings block filled)."""
     N = pos.shape[0] - 1
@@ -118,7 +120,7 @@ def driven_block(pos, minv, k, g1, g2, gd, ws, three):
     return c11, c12, c22, row_corner(minv, k, N, g1, gd), c2d, row_corner(minv, k, N, gd, gd)
 
 
-@njit(cache=True)
+@kernel
 def apply_driven(pos, minv, k, g1, g2, gd, rhs, l1, l2, ld, out):
     """out += M^-1 J^T [lam; l1, l2; ld] (l2 in 3D only, ld with the speed drive's row gd)."""
     N = pos.shape[0] - 1
@@ -129,7 +131,7 @@ def apply_driven(pos, minv, k, g1, g2, gd, rhs, l1, l2, ld, out):
     add_row(minv, k, N, gd, ld, out)
 
 
-@njit(cache=True)
+@kernel
 def pair_rhs(pos, minv, k, g1, g2, col):
     """Right-hand side -J M^-1 Q1 of a unit tangential pair (``drive.add_pair`` with f = 1 N):
     the strings' part into col (three non-zeros), the crawler rows' returned (r1, r2; r2 = 0 in
@@ -154,7 +156,7 @@ def pair_rhs(pos, minv, k, g1, g2, col):
     return r1, r2
 
 
-@njit(cache=True)
+@kernel
 def _row_pair(g, acx, acy, acz, akx, aky, akz, amx, amy, amz, three):
     # -g . a of a crawler row and the unit pair's accelerations (the in-plane sum first, in the
     # planar order)
@@ -164,7 +166,7 @@ def _row_pair(g, acx, acy, acz, akx, aky, akz, amx, amy, amz, three):
     return -s
 
 
-@njit(cache=True)
+@kernel
 def _coulomb(pos, vel, k, ws, three, c11, c12, c22, l1, l2, sys):
     """The Coulomb force (N) consistent with its normal force, the unit pair's right-hand side
     left in the drive's column and returned (r1, r2) for its multipliers' solve."""
@@ -205,7 +207,7 @@ def _coulomb(pos, vel, k, ws, three, c11, c12, c22, l1, l2, sys):
     return drive.coulomb2(l1, l2, be1, be2, ell, sdot, sys.drive_par), rc1, rc2
 
 
-@njit(cache=True)
+@kernel
 def accel(t, pos, vel, k, sys, acc):
     """Accelerations (into ``acc``) and multipliers (into ``sys.lam``) with the crawler on string
     k > 0 driven; positions (M, D), D = 2 or 3. ``sys.lam``: the strings, the crawler's D - 1
@@ -273,7 +275,7 @@ def accel(t, pos, vel, k, sys, acc):
     lam[fs + 1] = f_visc + f_c
 
 
-@njit(cache=True)
+@kernel
 def residual(t, pos, k, sys):
     """Largest violation of the chain's, the crawler's and the speed drive's constraints, m."""
     r = rigid.chain_residual(pos, k, sys)
@@ -282,7 +284,7 @@ def residual(t, pos, k, sys):
     return r
 
 
-@njit(cache=True)
+@kernel
 def project_velocities(pos, vel, k, sys, t):
     """Mass-weighted projection of the velocities onto J v = target at time t (s), in place:
     the speed drive's row asks for the prescribed rate; otherwise ``rigid.project_velocities``."""
@@ -312,7 +314,7 @@ def project_velocities(pos, vel, k, sys, t):
     apply_driven(pos, minv, k, g1, g2, g, rhs, l1, l2, ld, vel)
 
 
-@njit(cache=True)
+@allocating_kernel
 def project_positions(pos, k, sys, t, tol, max_iter):
     """Mass-weighted Newton projection of the positions onto every constraint at time t (s), in
     place (the crawler rows' axes those of each iterate); returns the residual after it, m."""

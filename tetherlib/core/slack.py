@@ -31,10 +31,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from . import drive, rigid, rigid_drive
 from .geometry import PLANAR_AXES, crawler_axes, crawler_row, diff3, row_times
+from .jit import allocating_kernel, kernel
 from .system import DRIVE_NONE, DRIVE_SPEED
 
 #: a snap slower than this (relative speed of the string's ends along it, m/s) is plastic (e = 0):
@@ -59,7 +59,7 @@ MAX_PIVOTS = 400
 BLOCK_TRIES = 3
 
 
-@njit(cache=True)
+@kernel
 def string_rate(pos, vel, j):
     """phi_j' = d_j . (v_j - v_{j-1}) (m^2/s) of string j (1..N-1): > 0 while it lengthens."""
     r = ((pos[j, 0] - pos[j - 1, 0]) * (vel[j, 0] - vel[j - 1, 0])
@@ -69,7 +69,7 @@ def string_rate(pos, vel, j):
     return r
 
 
-@njit(cache=True)
+@kernel
 def string_accel(pos, vel, acc, j):
     """phi_j'' = d_j . (a_j - a_{j-1}) + |v_j - v_{j-1}|^2 (m^2/s^2)."""
     dvx = vel[j, 0] - vel[j - 1, 0]
@@ -82,14 +82,14 @@ def string_accel(pos, vel, acc, j):
     return r
 
 
-@njit(cache=True)
+@kernel
 def _length2(pos, j):
     # l_j^2 of string j (m^2)
     dx, dy, dz = diff3(pos, j, j - 1)
     return dx * dx + dy * dy + dz * dz
 
 
-@njit(cache=True)
+@kernel
 def release_measure(pos, sys):
     """Largest -T_j = lam_j l_j over the taut strings less ``RELEASE_TOL`` times the largest
     |T_j| (N), from the multipliers of the last solve at ``pos`` (> 0: that string would push
@@ -108,7 +108,7 @@ def release_measure(pos, sys):
     return worst - RELEASE_TOL * scale, jw
 
 
-@njit(cache=True)
+@kernel
 def snap_measure(pos, sys):
     """Largest (l_j^2 - Lc^2) / 2 over the slack strings (m^2; > 0: that string is past Lc); and
     the string (1..N-1)."""
@@ -125,7 +125,7 @@ def snap_measure(pos, sys):
     return worst, jw
 
 
-@njit(cache=True)
+@kernel
 def _impulse_solve(t, pos, vel, k, sys, target, dv):
     """Impulses on the taut strings (``sys.taut``), the crawler's chord and (speed drive) the
     drive's row so that every taut string's rate becomes ``target[j-1]`` (m^2/s), the chord rate
@@ -159,7 +159,7 @@ def _impulse_solve(t, pos, vel, k, sys, target, dv):
     rigid.apply_constraint_forces(pos, minv, k, rhs, lam_c, dv)
 
 
-@njit(cache=True)
+@kernel
 def _impulse_solve3(t, pos, vel, k, sys, target, dv):
     """:func:`_impulse_solve` in three components: the crawler's two rows (``rigid``'s axes, as
     its velocity projection) and the speed drive's row (``rigid_drive.solve_driven``)."""
@@ -192,7 +192,7 @@ def _impulse_solve3(t, pos, vel, k, sys, target, dv):
     rigid.apply_rows(pos, minv, k, axes, rhs, l1, l2, dv)
 
 
-@njit(cache=True)
+@allocating_kernel
 def impact(t, pos, vel, k, sys, closed, pre, e):
     """Newton's impact law on the closed strings, in place on ``vel``; returns the pivots (-1:
     the complementarity solve did not finish).
@@ -244,7 +244,7 @@ def impact(t, pos, vel, k, sys, closed, pre, e):
     return -1
 
 
-@njit(cache=True)
+@kernel
 def _flip(taut, bad, n_bad, last, best, tries):
     # one block principal pivot: all violators while their number falls (or for a few tries
     # more), else the last one alone
@@ -261,7 +261,7 @@ def _flip(taut, bad, n_bad, last, best, tries):
     return best, tries
 
 
-@njit(cache=True)
+@kernel
 def _rate_scale(pos, vel):
     # a string rate (m^2/s) of the motion, for the round-off tolerance of the pivoting
     s = 0.0
@@ -270,7 +270,7 @@ def _rate_scale(pos, vel):
     return max(s, 1e-30)
 
 
-@njit(cache=True)
+@kernel
 def chain_accel(t, pos, vel, k, sys, acc):
     """The chain's masked solve (accelerations, ``sys.lam``), drive rows included."""
     if sys.drive == DRIVE_NONE or k == 0:
@@ -279,7 +279,7 @@ def chain_accel(t, pos, vel, k, sys, acc):
         rigid_drive.accel(t, pos, vel, k, sys, acc)
 
 
-@njit(cache=True)
+@allocating_kernel
 def settle(t, pos, vel, k, sys, closed, acc):
     """Which closed strings pull: the acceleration-level complementarity problem, in place on
     ``sys.taut``; returns the pivots (-1: not finished). Leaves ``acc`` and ``sys.lam`` those of
@@ -323,7 +323,7 @@ def settle(t, pos, vel, k, sys, closed, acc):
     return -1
 
 
-@njit(cache=True)
+@kernel
 def closed_strings(pos, vel, sys, out):
     """Mark the strings that are closed: at Lc (to 1e-9 relative) or beyond it (a violation the
     projection takes back), and not shortening; a string that is neither is made slack
@@ -344,7 +344,7 @@ def closed_strings(pos, vel, sys, out):
     return n
 
 
-@njit(cache=True)
+@kernel
 def kinetic(vel, m):
     s = 0.0
     for i in range(vel.shape[0]):
@@ -355,7 +355,7 @@ def kinetic(vel, m):
     return 0.5 * s
 
 
-@njit(cache=True)
+@kernel
 def string_work(pos, v_before, v_after, lam):
     """Energy the string impulses ``lam`` (kg/s) took out of the motion, J: -sum_j Lambda_j
     (phi_j'(before) + phi_j'(after)) / 2, exact for an impulse (the kinetic energy changes by
@@ -367,7 +367,7 @@ def string_work(pos, v_before, v_after, lam):
     return w
 
 
-@njit(cache=True)
+@allocating_kernel
 def snap(t, pos, vel, k, sys, j, closed):
     """String j (1..N-1) reaches Lc while its ends separate: Newton's impact with the system's
     restitution (plastic below ``V_REST`` or within ``T_MERGE`` of its last snap), in place on
@@ -397,7 +397,7 @@ def snap(t, pos, vel, k, sys, j, closed):
     return piv, loss, drive_work
 
 
-@njit(cache=True)
+@kernel
 def _separating(pos, vel, sys):
     # the slack string at Lc (or beyond) whose ends separate fastest, 0 if none
     L2 = sys.Lc * sys.Lc
@@ -413,7 +413,7 @@ def _separating(pos, vel, sys):
     return jb
 
 
-@njit(cache=True)
+@kernel
 def resolve(t, pos, vel, k, sys, closed, acc):
     """Make a state consistent with the unilateral constraints, in place: every slack string at
     Lc whose ends separate (left so by an impulse elsewhere: a capture, another string's snap)
@@ -436,7 +436,7 @@ def resolve(t, pos, vel, k, sys, closed, acc):
     return (piv + p2 if p2 >= 0 else -1), loss, work, n
 
 
-@njit(cache=True)
+@kernel
 def release(t, pos, vel, k, sys, j, closed, acc):
     """String j (1..N-1) would push: it goes slack, and the other closed strings are settled
     (beyond 90-degree bends its release can load another into compression). In place on

@@ -56,7 +56,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from . import capture as cc
 from .dynamics import crawler_sigma, string_coordinate3
@@ -65,6 +64,7 @@ from .geometry import add_row, crawler_axes, crawler_row, crawler_row_value, dif
 from .gravity import gravity_difference
 from .integrator import (EVENT_BACKWARD, EVENT_FORWARD, FAIL_MAX_STEPS, FAIL_NOT_FINITE,
                          FAIL_ZENO, REACHED_T_STOP, Segment)
+from .jit import allocating_kernel, kernel
 from .monitor import MON_MARKS, MON_SLACK_J, MON_SLACK_T, mark_target, n_marks, watching_slack, write_mode
 from .system import ACC_DISSIPATED
 
@@ -91,7 +91,7 @@ CLOCK_SIZE = 5
 SWITCH_TOL = 1e-10
 
 
-@njit(cache=True)
+@kernel
 def omega_max(sys):
     """Bound on the highest axial frequency of the chain, rad/s (Gershgorin: 2 sqrt(k / m_min))."""
     m_min = np.inf
@@ -114,7 +114,7 @@ def new_clock(zeta: float, w_max: float, hold_damping_times: float | None = None
     return clock
 
 
-@njit(cache=True)
+@kernel
 def _to_inertial(Y, M, th, n, Q, V):
     # Hill (rotating) -> non-rotating axes: q = R(th) x, qdot = R(th) (v + n z x x); the rotation
     # is about Z, so Z and its rate are the same in both (a third column is copied)
@@ -130,7 +130,7 @@ def _to_inertial(Y, M, th, n, Q, V):
             V[i, 2] = Y[M + i, 2]
 
 
-@njit(cache=True)
+@kernel
 def _to_hill(Q, V, M, th, n, Y):
     c, s = math.cos(th), math.sin(th)
     three = Y.shape[1] == 3
@@ -144,7 +144,7 @@ def _to_hill(Q, V, M, th, n, Y):
             Y[M + i, 2] = V[i, 2]
 
 
-@njit(cache=True)
+@kernel
 def forces(t, Q, V, k, sys, A, tmp, D, taut):
     """Unconstrained accelerations in the non-rotating frame into A; returns dissipated power, W.
 
@@ -177,7 +177,7 @@ def forces(t, Q, V, k, sys, A, tmp, D, taut):
     return power
 
 
-@njit(cache=True)
+@kernel
 def _solve2(c11, c12, c21, c22, r1, r2):
     # [[c11, c12], [c21, c22]] (l1, l2) = (r1, r2) by elimination of l1: where the rows do not
     # couple (c12 = c21 = 0, a planar state in three columns) l1 = r1 / c11 exactly, the plane's
@@ -186,7 +186,7 @@ def _solve2(c11, c12, c21, c22, r1, r2):
     return (r1 - c12 * l2) / c11, l2
 
 
-@njit(cache=True)
+@kernel
 def _add_row_over(minv, k, N, g, lam, h, out):
     # out += M^-1 g^T lam / h for a crawler row g (9 components), SHAKE's velocity correction
     out[N, 0] += minv[N] * lam * g[0] / h
@@ -201,7 +201,7 @@ def _add_row_over(minv, k, N, g, lam, h, out):
         out[k - 1, 2] += minv[k - 1] * lam * g[8] / h
 
 
-@njit(cache=True)
+@kernel
 def _shake(Q, Qold, V, h, k, sys):
     # positions onto the crawler's rows psi_i = 0 along M^-1 grad psi_i(Qold); the velocity
     # follows the correction. The rows' axes are those of Qold, held for the step: psi_1 = psi_2
@@ -234,7 +234,7 @@ def _shake(Q, Qold, V, h, k, sys):
             _add_row_over(minv, k, N, g2, l2, h, V)
 
 
-@njit(cache=True)
+@kernel
 def _row_dot(k, N, g, v):
     # g . v for a crawler row g (9 components), summed body by body (crawler, p_k, p_{k-1}): the
     # planar step's order of additions (``geometry.row_times`` sums component by component)
@@ -245,7 +245,7 @@ def _row_dot(k, N, g, v):
             + (g[6] * v[k - 1, 0] + g[7] * v[k - 1, 1] + g[8] * v[k - 1, 2]))
 
 
-@njit(cache=True)
+@kernel
 def _rattle(Q, V, k, sys):
     # velocities onto psi_i' = 0 (mass-weighted), the rows' axes those of Q
     N = Q.shape[0] - 1
@@ -264,7 +264,7 @@ def _rattle(Q, V, k, sys):
     add_row(minv, k, N, g2, l2, V)
 
 
-@njit(cache=True)
+@kernel
 def _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp):
     """One RATTLE step of length h from (Q0, V0, A0, D0, taut0) into (Q, V, A, D, taut); ``Vh``
     gets the half-step velocity (after SHAKE).
@@ -287,7 +287,9 @@ def _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp):
             check += Q[i, c]
     if k > 0:
         _shake(Q, Q0, V, h, k, sys)
-    Vh[:, :] = V
+    for i in range(M):  # (a loop: an array-to-array slice copy needs numba's reference counting)
+        for c in range(dims):
+            Vh[i, c] = V[i, c]
     forces(t + h, Q, V, k, sys, A, tmp, D, taut)
     for i in range(M):
         for c in range(dims):
@@ -306,7 +308,7 @@ def _step(t, h, Q0, V0, A0, D0, taut0, k, sys, Q, V, A, D, taut, Vh, tmp):
     return (dissipated if math.isfinite(check) else np.nan), switched
 
 
-@njit(cache=True)
+@kernel
 def _hermite(x, h, q0, v0, q1, v1):
     # cubic Hermite at fraction x of a step of length h from values q and derivatives v
     x2 = x * x
@@ -315,7 +317,7 @@ def _hermite(x, h, q0, v0, q1, v1):
             + (x3 - x2) * h * v1)
 
 
-@njit(cache=True)
+@kernel
 def _sigma_at(x, h, Q0, V0, Q1, V1, k, sys):
     N = Q0.shape[0] - 1
     p0x = _hermite(x, h, Q0[k - 1, 0], V0[k - 1, 0], Q1[k - 1, 0], V1[k - 1, 0])
@@ -332,7 +334,7 @@ def _sigma_at(x, h, Q0, V0, Q1, V1, k, sys):
     return string_coordinate3(p0x, p0y, p0z, p1x, p1y, p1z, cx, cy, cz, sys, k)
 
 
-@njit(cache=True)
+@kernel
 def _event_fraction(h, Q0, V0, Q1, V1, k, sys, target, s0, s1):
     # bisection on the interpolant for sigma = target between x = 0 (s0) and x = 1 (s1)
     a, b = 0.0, 1.0
@@ -349,7 +351,7 @@ def _event_fraction(h, Q0, V0, Q1, V1, k, sys, target, s0, s1):
     return b
 
 
-@njit(cache=True)
+@kernel
 def _taut(x, d0x, d0y, d0z, dvx, dvy, dvz, dax, day, daz, L2):
     # is the string longer than Lc at fraction x of the step? Its positions on the step's own
     # path are d0 + x dv + x^2 da (dv = h v0, da = h^2 a0 / 2)
@@ -359,7 +361,7 @@ def _taut(x, d0x, d0y, d0z, dvx, dvy, dvz, dax, day, daz, L2):
     return dx * dx + dy * dy + dz * dz > L2
 
 
-@njit(cache=True)
+@kernel
 def _switch_fraction(h, Q0, V0, A0, sys):
     """The earliest fraction x of the step (0, 1] at which a string becomes taut or slack on the
     step's drift path (1 if none does).
@@ -399,7 +401,7 @@ def _switch_fraction(h, Q0, V0, A0, sys):
     return best
 
 
-@njit(cache=True)
+@kernel
 def _any_slack(taut):
     for j in range(taut.shape[0]):
         if taut[j] == 0.0:
@@ -407,7 +409,7 @@ def _any_slack(taut):
     return False
 
 
-@njit(cache=True)
+@kernel
 def _first_slack(taut):
     # the first slack string (1..N-1), 0 if every string is taut
     for j in range(taut.shape[0]):
@@ -416,7 +418,7 @@ def _first_slack(taut):
     return 0
 
 
-@njit(cache=True)
+@kernel
 def _slack_onset(t, h, Q0, taut0, taut, sys):
     """(time, string) at which a string went slack during the step from t (s, length h): the
     step's end, where the step was cut at the switch; its start, where a cut ended a step a
@@ -430,7 +432,7 @@ def _slack_onset(t, h, Q0, taut0, taut, sys):
     return t + h, _first_slack(taut)
 
 
-@njit(cache=True)
+@kernel
 def _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0):
     """Arc marks the crawler passed during the step from t (s, length h), located on the step's
     Hermite interpolant, into the monitor ``mon``."""
@@ -442,7 +444,7 @@ def _watch_marks(mon, t, h, Q0, V0, Q, V, k, sys, sig0):
             mon[MON_MARKS + 2 * i + 1] = t + h * _event_fraction(h, Q0, V0, Q, V, k, sys, tgt, sig0, sig1)
 
 
-@njit(cache=True)
+@allocating_kernel
 def integrate_segment(t0, Y0, t_stop, h_nom, h_slack, k, sys, max_steps, t_out, out_Y, i_out, mon, out_mode,
                       clock):
     """Integrate the elastic tether from (t0, Y0) (Hill frame) with the crawler on string k
