@@ -156,3 +156,43 @@ def test_check_range():
     # a circular orbit too high: the altitude is named first (the CLI's flag is --altitude)
     with pytest.raises(ValueError, match=r"^altitude=2000000.0 m with eccentricity=0.0 .*1500 km"):
         atm.check_range(TetherParams(altitude=2000e3, atmosphere="msis"))
+
+
+@pytest.mark.parametrize("model, changes", [("msis", {"f107": 70.0}), ("msis", {"f107a": 70.0}),
+                                            ("msis", {"ap": 30.0}), ("constant", {"air_density": 2e-12})])
+def test_band_fit_is_kept_per_density_parameter(model, changes):
+    # the fit is kept between runs: the same parameters give the same fit, and every parameter
+    # the density depends on gives another one (a key that left one out would hand back the old fit)
+    base = TetherParams(atmosphere=model, **({"air_density": 1e-12} if model == "constant" else {}))
+    fit = atm.fit_band(base)
+    assert atm.fit_band(base.with_()) is fit
+    other = atm.fit_band(base.with_(**changes))
+    assert other is not fit and not np.array_equal(other.coef[:1], fit.coef[:1])
+    # the same numbers as a fit computed afresh, and no run can change the kept one
+    fresh = atm._fit_band.__wrapped__(*atm._density_key(base), *atm.band(base))
+    assert np.array_equal(fresh.coef, fit.coef) and fresh.max_error == fit.max_error
+    with pytest.raises(ValueError):
+        fit.coef[0] = 0.0
+
+
+def test_band_fit_is_kept_per_band():
+    p = TetherParams(atmosphere="exponential")
+    assert atm.fit_band(p.with_(altitude=500e3)) is not atm.fit_band(p)
+    assert atm.fit_band(p.with_(eccentricity=0.01)).half_width > atm.fit_band(p).half_width
+
+
+def test_series_reach_is_kept_per_band_and_length():
+    from tetherlib.core import environment as env_core
+    from tetherlib.model.system import build_system, series_reach
+
+    p = TetherParams(atmosphere="msis", altitude=250e3)  # a steep band: the reach is short
+    sy = build_system(p)
+    air, coef = np.array(sy.air), np.array(sy.air_rho)
+    reach = air[env_core.AIR_REACH]
+    air[env_core.AIR_REACH] = 0.0  # as build_system asks, before it sets it
+    fit = atm.fit_band(p)
+    assert series_reach(air, coef, p.length, fit.max_error) == reach
+    assert reach == series_reach.__globals__["_series_reach"].__wrapped__(
+        air.tobytes(), coef.tobytes(), p.length, fit.max_error)
+    # another length is another question: asked for 50 km of tether, the series holds less far
+    assert series_reach(air, coef, 50e3, fit.max_error) != reach

@@ -50,6 +50,21 @@ def test_every_run_reports_its_accuracy(quick):
     assert quick["dense_vs_production_crossing_dt_s"] < 1e-6
 
 
+@pytest.mark.slow  # the quick bench, ~20 s, once for these
+def test_orbit_and_air_whole_runs(quick):
+    er = quick["env_runs"]
+    assert set(er["cases"]) == set(costs.ENV_RUNS)
+    for name, r in er["cases"].items():
+        # the balance books the drag's work: it closes with the air on as without it
+        assert r["energy_drift"] < costs.ENERGY_BOUND and r["max_residual_m"] < costs.RESIDUAL_BOUND, name
+        if name != "circular":
+            for what in ("wall", "per_rhs", "steps"):
+                assert er[f"ratio_{name}_{what}"] > 0.0
+    text = bench.report(quick)
+    assert "orbit and air (issue 17), whole runs" in text and "drag_code" in text
+    assert "| orbit and air, N=101" in bench.markdown(quick)
+
+
 @pytest.mark.slow  # the quick bench, ~20 s, once for these four
 def test_targets_and_readable_report(quick):
     names = [t["target"] for t in quick["targets"]]
@@ -86,11 +101,13 @@ def _measured(cfg: dict, quick: bool, end: str = "mother") -> dict:
     rhs = [{"N": n, "production_s": {**stat, "median": 1e-6 * n}, "production_pycall_s": stat, "dense_s": stat,
             "dense_lu_only_s": stat, "ratio_dense_over_production": 500.0, "agreement_acc": 1e-12,
             "ratio_eccentric_drag_over_circular": 1.2} for n in cfg["ns"]]
+    env = {"S0": 650.0, "t_end": cfg["t_short"], "cases": {}, "ratio_eccentric_wall": 1.01,
+           "ratio_drag_code_wall": 1.2, "ratio_eccentric_drag_per_rhs": 1.3}
     m = {"machine": {"cpu_count": 2, "usable_cores": 2, "load_avg_start": (0.1,) * 3, "load_avg_end": (0.1,) * 3},
          "config": dict(cfg, quick=quick, reps=1), "rhs": rhs,
          "runs": {"N101_S650_end": run, "N101_S600_end": run, f"N{cfg['n_big']}_S650_t{cfg['t_big']:g}": run},
          "integrator_overhead": {}, "ratio_dense_over_production_run": 100.0, "dense_vs_production_crossing_dt_s": 0.0,
-         "startup": {k: stat for k in ("warm_startup_s", "import_s", "fresh_import_s", "warm_first_simulate_s",
+         "env_runs": env, "startup": {k: stat for k in ("warm_startup_s", "import_s", "fresh_import_s", "warm_first_simulate_s",
                                        "fresh_compile_s")},
          "memory": {"N": cfg["n_big"], "t_end": cfg["t_big"], "peak_rss_mb": 100.0, "rss_before_mb": 90.0,
                     "traced_peak_mb": 5.0}}
@@ -102,7 +119,8 @@ def test_quick_never_claims_a_target_it_did_not_measure():
     ts = {t["target"]: t for t in bench.targets(_measured(bench.QUICK, quick=True))}
     for name in ("N=101 S0=650 to the end < 1 s", "N=101 S0=600 to the end < 3 s",
                  "N=1001 S0=650 to t=1000 s < 30 s", "N=1001 peak memory < 1 GB",
-                 "RHS N=101 dense/production >= 100x", "RHS N=1001 / N=101 <= 12x"):
+                 "RHS N=101 dense/production >= 100x", "RHS N=1001 / N=101 <= 12x",
+                 *(n for n in ts if n.startswith("whole run N=101"))):
         assert ts[name]["met"] is None and ts[name]["note"].startswith("not measured in --quick"), name
     assert "ran at t_end=60" in ts["N=101 S0=650 to the end < 1 s"]["note"]
     assert ts["import tetherlib < 1 s"]["met"] is True  # the same measurement at any size
@@ -116,6 +134,13 @@ def test_quick_never_claims_a_target_it_did_not_measure():
 def test_full_size_targets_are_judged_and_a_run_that_did_not_arrive_is_not():
     ts = {t["target"]: t for t in bench.targets(_measured(bench.FULL, quick=False))}
     assert all(t["met"] is True for t in ts.values()), [t for t in ts.values() if t["met"] is not True]
+    assert sum(n.startswith("whole run N=101") for n in ts) == 3
+    m = _measured(bench.FULL, quick=False)
+    m["env_runs"]["ratio_drag_code_wall"] = 1.6
+    ts = {t["target"]: t for t in bench.targets(m)}
+    assert ts["whole run N=101 S0=650 to 1000 s, the drag's code on air of zero density <= 1.5x"]["met"] is False
+    del m["env_runs"]  # a measurement from before these rows: nothing claimed
+    assert not any(t["target"].startswith("whole run N=101") for t in bench.targets(m))
     ts = {t["target"]: t for t in bench.targets(_measured(bench.FULL, quick=False, end="t_end"))}
     t = ts["N=101 S0=600 to the end < 3 s"]
     assert t["met"] is None and "not at an end body" in t["note"]

@@ -49,7 +49,7 @@ def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None
             fresh: bool = True, elastic_big_t: float | None = None) -> dict:
     """Every measurement of the benchmark, as one dict (what ``--json`` prints)."""
     from .bench_slack import slack_costs
-    from .costs import elastic_costs, memory_cost, production_run, rhs_costs, scipy_run, startup_costs
+    from .costs import elastic_costs, env_runs, memory_cost, production_run, rhs_costs, scipy_run, startup_costs
 
     cfg = QUICK if quick else FULL
     reps = reps or (1 if quick else 3)
@@ -82,6 +82,7 @@ def measure(quick: bool = False, reps: int | None = None, dense_reps: int | None
     out["dense_vs_production_crossing_dt_s"] = max(
         [abs(a - b) for a, b in zip(prod["crossing_times"][:n_common], dns["crossing_times"][:n_common])],
         default=0.0)
+    out["env_runs"] = env_runs(650.0, ts, reps)
     out["elastic"] = elastic_costs(cfg, reps)
     out["slack_tether"] = slack_costs(quick, reps)
     out["startup"] = startup_costs(cfg, reps, fresh and not quick)
@@ -102,7 +103,7 @@ def targets(m: dict) -> list[dict]:
     runs, st, cfg = m["runs"], m["startup"], m["config"]
     nb = cfg["n_big"]
     big = runs[f"N{nb}_S650_t{cfg['t_big']:g}"]
-    small = [k for k in ("t_end", "n_big", "t_big") if cfg.get(k) != FULL[k]]
+    small = [k for k in ("t_short", "t_end", "n_big", "t_big") if cfg.get(k) != FULL[k]]
     quick = "not measured in --quick" if cfg.get("quick") else "not measured at this size"
 
     def t(name, value, bound, ratio=False, needs=(), run=None):
@@ -133,8 +134,26 @@ def targets(m: dict) -> list[dict]:
           all(r["accurate"] for r in runs.values()), True, ratio=True),
         t("RHS N=101 eccentric orbit and drag (MSIS) <= 1.3x the circular orbit's",
           r101.get("ratio_eccentric_drag_over_circular"), 1.3),
+        *_env_run_targets(m, t),
         *_elastic_targets(m, t),
     ]
+
+
+def _env_run_targets(m: dict, t) -> list[dict]:
+    """Issue 17's whole runs within 1.5x the circular run without air: the eccentric orbit's wall
+    time; the drag's code (its kernel on air of zero density: the same motion); and the eccentric
+    orbit with MSIS drag per RHS evaluation (its extra steps are the motion the air excites,
+    reported beside it, not judged)."""
+    er = m.get("env_runs")
+    if not er:
+        return []
+    head = f"whole run N=101 S0={er['S0']:g} to {FULL['t_short']:g} s"
+    return [t(f"{head}, eccentric orbit (e = 0.01) <= 1.5x the circular one's", er["ratio_eccentric_wall"], 1.5,
+              needs=("t_short",)),
+            t(f"{head}, the drag's code on air of zero density <= 1.5x", er["ratio_drag_code_wall"], 1.5,
+              needs=("t_short",)),
+            t(f"{head}, eccentric orbit with MSIS drag, per RHS evaluation <= 1.5x",
+              er["ratio_eccentric_drag_per_rhs"], 1.5, needs=("t_short",))]
 
 
 def _elastic_targets(m: dict, t) -> list[dict]:
@@ -199,6 +218,22 @@ def _fmt(s: dict | None, scale: float = 1.0, unit: str = "") -> str:
     return f"{s['median'] * scale:.3g}{unit} [{s['min'] * scale:.3g}, {s['max'] * scale:.3g}]"
 
 
+def _env_run_lines(m: dict) -> list[str]:
+    er = m.get("env_runs")
+    if not er:
+        return []
+    lines = ["", f"orbit and air (issue 17), whole runs N=101 S0={er['S0']:g} to {er['t_end']:g} s, interleaved "
+                 f"(ratios to the circular run without air):",
+             f"  {'case':<16} | {'wall s':>24} | {'steps':>6} | {'us/RHS':>7} | {'wall':>6} | {'per RHS':>7} | "
+             f"{'steps':>6} | {'energy drift':>12}"]
+    for name, r in er["cases"].items():
+        ratios = ("" if name == "circular" else f"{er[f'ratio_{name}_wall']:>5.2f}x | {er[f'ratio_{name}_per_rhs']:>6.2f}x | "
+                  f"{er[f'ratio_{name}_steps']:>5.2f}x")
+        lines.append(f"  {name:<16} | {_fmt(r['wall_s']):>24} | {r['steps']:>6} | {r['s_per_rhs'] * 1e6:>7.3g} | "
+                     f"{ratios or f'{1:>5.2f}x | {1:>6.2f}x | {1:>5.2f}x'} | {r['energy_drift']:>12.2e}")
+    return lines
+
+
 def report(m: dict) -> str:
     """The measurements as a readable table (median [min, max])."""
     mc = m["machine"]
@@ -217,6 +252,7 @@ def report(m: dict) -> str:
             lines.append(f"  N={r['N']:>5}: circular {r['production_circular_s']['median'] * 1e6:.3g} us; eccentric "
                          f"(e = 0.01) {r['ratio_eccentric_over_circular']:.3f}x, drag (MSIS) "
                          f"{r['ratio_drag_over_circular']:.3f}x, both {r['ratio_eccentric_drag_over_circular']:.3f}x")
+    lines += _env_run_lines(m)
     lines += ["", f"{'run':<36} | {'wall s':>24} | {'end':>12} | {'t_final':>8} | {'cross':>5} | {'RHS':>7} | "
               f"{'us/RHS':>7} | {'energy drift':>12} | {'residual m':>10}"]
     for name, r in m["runs"].items():
@@ -304,6 +340,15 @@ def markdown(m: dict) -> str:
     for name, r in m["runs"].items():
         out.append(f"| {name} | {ms(r['wall_s'], 1.0)} | {r['end']} at {r['t_final']:.1f} s | {r['crossings']} | "
                    f"{r['s_per_rhs'] * 1e6:.3g} | {r['energy_drift']:.1e} | {r['max_residual_m']:.1e} |")
+    er = m.get("env_runs")
+    if er:
+        out += ["", f"| orbit and air, N=101 S0={er['S0']:g} m to {er['t_end']:g} s | wall s | steps | us/RHS | "
+                    f"wall / circular | per RHS / circular | energy drift |", "|---|---:|---:|---:|---:|---:|---:|"]
+        for name, r in er["cases"].items():
+            w, q = ("1", "1") if name == "circular" else (f"{er[f'ratio_{name}_wall']:.2f}x",
+                                                          f"{er[f'ratio_{name}_per_rhs']:.2f}x")
+            out.append(f"| {name} | {ms(r['wall_s'], 1.0)} | {r['steps']} | {r['s_per_rhs'] * 1e6:.3g} | {w} | {q} | "
+                       f"{r['energy_drift']:.1e} |")
     out += ["", f"Whole run N=101, S0=650 m to {m['config']['t_short']:g} s: dense / production "
                 f"{m['ratio_dense_over_production_run']:.0f}x. `import tetherlib` {ms(st['import_s'], 1.0)} s; "
                 f"second process (warm cache) start-up {ms(st['warm_startup_s'], 1.0)} s; one-time compile "

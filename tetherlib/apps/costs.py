@@ -180,22 +180,61 @@ def _run_summary(walls, end, t_final, crossings, nfev, drift, res) -> dict:
             "accurate": bool(drift < ENERGY_BOUND and res < RESIDUAL_BOUND)}
 
 
-def production_run(N: int, S0: float, t_end: float, reps: int, params=None) -> dict:
-    """Whole ``simulate`` run (warm cache), median of ``reps``; ``params`` replaces Table 1 with N."""
-    p = _params(N) if params is None else params
-    walls = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        try:
-            r = simulate(p, S0, t_end=t_end)
-        except SimulationError as err:  # measured all the same: the row says how it ended
-            r = err.result
-        walls.append(time.perf_counter() - t0)
+def _one_run(p, S0: float, t_end: float):
+    """One warm ``simulate`` run: (wall s, result; a failed run's partial result all the same)."""
+    t0 = time.perf_counter()
+    try:
+        r = simulate(p, S0, t_end=t_end)
+    except SimulationError as err:  # measured all the same: the row says how it ended
+        r = err.result
+    return time.perf_counter() - t0, r
+
+
+def _run_row(walls: list[float], r) -> dict:
     res = max(r.max_residual, float(r.residual.max()))
     out = _run_summary(walls, r.end, r.t_final, r.n_crossings, r.stats["rhs_evaluations"],
                        r.energy_drift, res)
     out["crossing_times"] = [float(x) for x in r.crossings["t"]]
     out["steps"] = int(r.stats["steps"])
+    return out
+
+
+def production_run(N: int, S0: float, t_end: float, reps: int, params=None) -> dict:
+    """Whole ``simulate`` run (warm cache), median of ``reps``; ``params`` replaces Table 1 with N."""
+    p = _params(N) if params is None else params
+    walls = []
+    for _ in range(reps):
+        wall, r = _one_run(p, S0, t_end)
+        walls.append(wall)
+    return _run_row(walls, r)
+
+
+#: the whole runs of issue 17 (N = 101): name -> TetherParams changes. ``drag_code`` is the drag's
+#: whole kernel on air of zero density (1e-300 kg/m^3): the circular run's motion, so its ratio is
+#: what the code costs; ``drag`` and ``eccentric_drag`` add the motion the air excites
+ENV_RUNS = {"circular": {}, "eccentric": {"eccentricity": 0.01},
+            "drag_code": {"atmosphere": "constant", "air_density": 0.0},
+            "drag": {"atmosphere": "msis"}, "eccentric_drag": {"eccentricity": 0.01, "atmosphere": "msis"}}
+
+
+def env_runs(S0: float, t_end: float, reps: int) -> dict:
+    """Whole runs (N = 101) of :data:`ENV_RUNS`, the cases interleaved in each repetition, and
+    their ratios to the circular run without air: of the wall time (``ratio_<case>_wall``), of
+    the time per RHS evaluation (``ratio_<case>_per_rhs``) and of the steps (``ratio_<case>_steps``)."""
+    ps = {name: _params(101).with_(**changes) for name, changes in ENV_RUNS.items()}
+    walls = {name: [] for name in ps}
+    last = {}
+    for _ in range(reps):
+        for name, p in ps.items():
+            wall, last[name] = _one_run(p, S0, t_end)
+            walls[name].append(wall)
+    out = {"S0": S0, "t_end": t_end, "cases": {name: _run_row(walls[name], last[name]) for name in ps}}
+    base = out["cases"]["circular"]
+    for name, row in out["cases"].items():
+        if name != "circular":
+            out[f"ratio_{name}_wall"] = row["wall_s"]["median"] / base["wall_s"]["median"]
+            out[f"ratio_{name}_per_rhs"] = row["s_per_rhs"] / base["s_per_rhs"]
+            out[f"ratio_{name}_steps"] = row["steps"] / base["steps"]
     return out
 
 

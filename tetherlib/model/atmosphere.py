@@ -24,6 +24,7 @@ Models (``TetherParams.atmosphere``):
 """
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -258,18 +259,29 @@ def band(params, radii: tuple[float, float] | None = None) -> tuple[float, float
     return max(low, H_MIN), min(high, H_MAX)
 
 
+#: the parameters each model's density depends on (``TetherParams.drag`` keys)
+DENSITY_FIELDS = {"constant": ("air_density",), "msis": ("f107", "f107a", "ap")}
+
+
+def _density_key(params) -> tuple:
+    d = params.drag
+    return params.atmosphere, tuple(float(d[n]) for n in DENSITY_FIELDS.get(params.atmosphere, ()))
+
+
 def log_density(params, h) -> np.ndarray:
     """Natural log of the model's density (kg/m^3) at altitudes h (m), from the model itself,
     not its table: MSIS evaluated there, the exponential model's bands exactly."""
-    h = np.atleast_1d(np.asarray(h, dtype=float))
-    model = params.atmosphere
+    return _log_density(*_density_key(params), np.atleast_1d(np.asarray(h, dtype=float)))
+
+
+def _log_density(model: str, values: tuple, h: np.ndarray) -> np.ndarray:
     if model == "constant":
-        return np.full(h.size, math.log(max(float(params.drag["air_density"]), RHO_FLOOR)))
+        return np.full(h.size, math.log(max(values[0], RHO_FLOOR)))
     if model == "exponential":
         return _exponential_log_rho(h)
     if model == "msis":
-        d = params.drag
-        rho = msis_density(h, MSIS_LONGITUDES, 0.0, f107=d["f107"], f107a=d["f107a"], ap=d["ap"])
+        f107, f107a, ap = values
+        rho = msis_density(h, MSIS_LONGITUDES, 0.0, f107=f107, f107a=f107a, ap=ap)
         return np.log(np.maximum(rho.mean(axis=0), RHO_FLOOR))
     raise ValueError(f"atmosphere={model!r} has no density; choose 'constant', 'exponential' or 'msis'")
 
@@ -277,11 +289,20 @@ def log_density(params, h) -> np.ndarray:
 def fit_band(params, radii: tuple[float, float] | None = None) -> AirBand:
     """:func:`log_density` on :func:`band` (``radii`` as there) as a Chebyshev series of the lowest
     degree (<= ``MAX_DEGREE``) within ``FIT_TOL``. A model with kinks (the exponential one's band
-    edges) keeps the best fit and says its error in ``max_error`` (4e-4 at 400 km)."""
+    edges) keeps the best fit and says its error in ``max_error`` (4e-4 at 400 km).
+
+    Kept per model, density parameters and band (its ``coef`` read-only): MSIS on the fit's 801
+    altitudes and the fit itself were ~15 ms of every run's set-up, twice per ``simulate``,
+    as much as a 1000 s run of N = 101 takes to integrate."""
     lo, hi = band(params, radii)
+    return _fit_band(*_density_key(params), float(lo), float(hi))
+
+
+@functools.lru_cache(maxsize=64)
+def _fit_band(model: str, values: tuple, lo: float, hi: float) -> AirBand:
     c, w = 0.5 * (lo + hi), 0.5 * (hi - lo)
     x = np.cos(np.pi * (np.arange(801) + 0.5) / 801)  # Chebyshev points: no Runge wiggles
-    y = log_density(params, c + w * x)
+    y = _log_density(model, values, c + w * x)
     full = np.polynomial.chebyshev.chebfit(x, y, 64)  # truncations of it are near-best fits
     best = None
     for deg in range(2, MAX_DEGREE + 1):
@@ -291,4 +312,5 @@ def fit_band(params, radii: tuple[float, float] | None = None) -> AirBand:
             best = AirBand(c, w, coef, err)
         if err < FIT_TOL:
             break
+    best.coef.setflags(write=False)  # shared by every run that asks for this band
     return best

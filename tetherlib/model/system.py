@@ -5,6 +5,7 @@ lengths and work arrays are made.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -125,8 +126,17 @@ def series_reach(air: np.ndarray, coef: np.ndarray, length: float, fit_error: fl
 
     The largest of length + 1 km halved until it holds (0: the fit's series for every body).
     The series is a Taylor expansion about the reference altitude: fine across a kilometre of
-    tether, not across tens of kilometres of a high-degree fit.
+    tether, not across tens of kilometres of a high-degree fit. Kept per band, fit and length
+    (~5 ms of a run's set-up otherwise).
     """
+    return _series_reach(np.ascontiguousarray(air, dtype=np.float64).tobytes(),
+                         np.ascontiguousarray(coef, dtype=np.float64).tobytes(), float(length), float(fit_error))
+
+
+@functools.lru_cache(maxsize=64)
+def _series_reach(air_bytes: bytes, coef_bytes: bytes, length: float, fit_error: float) -> float:
+    # writable copies: the kernels are compiled for writable arrays (a read-only one is another type)
+    air, coef = np.frombuffer(air_bytes).copy(), np.frombuffer(coef_bytes).copy()
     centre, half = air[environment_core.AIR_HC], air[environment_core.AIR_HW]
     h_refs = centre + half * np.linspace(-0.95, 0.95, 39)
     tol = max(SERIES_TOL, 0.01 * fit_error)
