@@ -39,6 +39,9 @@ mathjax2_config = {
     "HTML-CSS": {"availableFonts": [], "preferredFont": None, "webFont": "STIX-Web", "imageFont": None, "scale": 92,
                  "styles": {"@font-face": {"font-family": "MathJax_Blank", "src": "url('data:font/woff;base64,')"}}},
     "showMathMenu": False, "messageStyle": "none",
+    # no fast preview: its quick first pass, then the HTML-CSS pass over every formula in one chunk,
+    # took over 60 s for model.md's ~1500 formulas in Chromium (1400 x 1000), 15 s without it
+    "fast-preview": {"disabled": True},
 }
 
 # the API reference: numpydoc docstrings through napoleon, one page per object
