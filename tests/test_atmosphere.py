@@ -196,3 +196,10 @@ def test_series_reach_is_kept_per_band_and_length():
         air.tobytes(), coef.tobytes(), p.length, fit.max_error)
     # another length is another question: asked for 50 km of tether, the series holds less far
     assert series_reach(air, coef, 50e3, fit.max_error) != reach
+
+
+def test_density_fields_come_from_the_declaration():
+    # the fields declared for one atmosphere alone: what its density (and the fit's key) depends on
+    assert atm.density_fields("constant") == ("air_density",)
+    assert set(atm.density_fields("msis")) == {"f107", "f107a", "ap"}
+    assert atm.density_fields("exponential") == () == atm.density_fields("none")

@@ -218,6 +218,11 @@ def _fmt(s: dict | None, scale: float = 1.0, unit: str = "") -> str:
     return f"{s['median'] * scale:.3g}{unit} [{s['min'] * scale:.3g}, {s['max'] * scale:.3g}]"
 
 
+def _env_ratio(er: dict, name: str, what: str) -> float:
+    """A whole run's ratio (``what``: wall, per_rhs, steps) to the circular run's; 1 for that run."""
+    return 1.0 if name == "circular" else er[f"ratio_{name}_{what}"]
+
+
 def _env_run_lines(m: dict) -> list[str]:
     er = m.get("env_runs")
     if not er:
@@ -227,10 +232,9 @@ def _env_run_lines(m: dict) -> list[str]:
              f"  {'case':<16} | {'wall s':>24} | {'steps':>6} | {'us/RHS':>7} | {'wall':>6} | {'per RHS':>7} | "
              f"{'steps':>6} | {'energy drift':>12}"]
     for name, r in er["cases"].items():
-        ratios = ("" if name == "circular" else f"{er[f'ratio_{name}_wall']:>5.2f}x | {er[f'ratio_{name}_per_rhs']:>6.2f}x | "
-                  f"{er[f'ratio_{name}_steps']:>5.2f}x")
+        w, q, n = (_env_ratio(er, name, what) for what in ("wall", "per_rhs", "steps"))
         lines.append(f"  {name:<16} | {_fmt(r['wall_s']):>24} | {r['steps']:>6} | {r['s_per_rhs'] * 1e6:>7.3g} | "
-                     f"{ratios or f'{1:>5.2f}x | {1:>6.2f}x | {1:>5.2f}x'} | {r['energy_drift']:>12.2e}")
+                     f"{w:>5.2f}x | {q:>6.2f}x | {n:>5.2f}x | {r['energy_drift']:>12.2e}")
     return lines
 
 
@@ -345,10 +349,9 @@ def markdown(m: dict) -> str:
         out += ["", f"| orbit and air, N=101 S0={er['S0']:g} m to {er['t_end']:g} s | wall s | steps | us/RHS | "
                     f"wall / circular | per RHS / circular | energy drift |", "|---|---:|---:|---:|---:|---:|---:|"]
         for name, r in er["cases"].items():
-            w, q = ("1", "1") if name == "circular" else (f"{er[f'ratio_{name}_wall']:.2f}x",
-                                                          f"{er[f'ratio_{name}_per_rhs']:.2f}x")
-            out.append(f"| {name} | {ms(r['wall_s'], 1.0)} | {r['steps']} | {r['s_per_rhs'] * 1e6:.3g} | {w} | {q} | "
-                       f"{r['energy_drift']:.1e} |")
+            w, q = (_env_ratio(er, name, what) for what in ("wall", "per_rhs"))
+            out.append(f"| {name} | {ms(r['wall_s'], 1.0)} | {r['steps']} | {r['s_per_rhs'] * 1e6:.3g} | {w:.2f}x | "
+                       f"{q:.2f}x | {r['energy_drift']:.1e} |")
     out += ["", f"Whole run N=101, S0=650 m to {m['config']['t_short']:g} s: dense / production "
                 f"{m['ratio_dense_over_production_run']:.0f}x. `import tetherlib` {ms(st['import_s'], 1.0)} s; "
                 f"second process (warm cache) start-up {ms(st['warm_startup_s'], 1.0)} s; one-time compile "

@@ -30,6 +30,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .declare import PARAMS
+
 H_MIN = 80e3  #: m, lowest node of the density grid
 H_MAX = 1500e3  #: m, highest node of the density grid
 DH = 1e3  #: m, node spacing
@@ -259,13 +261,16 @@ def band(params, radii: tuple[float, float] | None = None) -> tuple[float, float
     return max(low, H_MIN), min(high, H_MAX)
 
 
-#: the parameters each model's density depends on (``TetherParams.drag`` keys)
-DENSITY_FIELDS = {"constant": ("air_density",), "msis": ("f107", "f107a", "ap")}
+def density_fields(model: str) -> tuple[str, ...]:
+    """The parameters the density of atmosphere ``model`` depends on: those the declaration
+    (``declare.PARAMS``) gives to that atmosphere alone (``air_density``; ``f107``, ``f107a``, ``ap``)."""
+    return tuple(p.name for p in PARAMS if p.when is not None and p.when.field == "atmosphere"
+                 and p.when.op == "in" and p.when.values == (model,))
 
 
 def _density_key(params) -> tuple:
     d = params.drag
-    return params.atmosphere, tuple(float(d[n]) for n in DENSITY_FIELDS.get(params.atmosphere, ()))
+    return params.atmosphere, tuple(float(d[n]) for n in density_fields(params.atmosphere))
 
 
 def log_density(params, h) -> np.ndarray:

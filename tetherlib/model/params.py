@@ -13,9 +13,9 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 from . import drive as dr
-from .atmosphere import DENSITY_FIELDS
+from .atmosphere import density_fields
 from .declare import MAX_PARTICLES, MU_EARTH, R_EARTH  # noqa: F401 -- part of this module's API
-from .declare import PARAMS, check, default, in_use
+from .declare import AIR, PARAMS, check, default, in_use
 from .options import LINE_MATERIAL_DENSITY
 from .param_docs import numpydoc
 
@@ -161,8 +161,7 @@ class TetherParams:
         d = self.tether_diameter
         if d is None:
             d = math.sqrt(4.0 * self.line_density / (math.pi * LINE_MATERIAL_DENSITY))
-        names = (("drag_coefficient", "tether_diameter", "area_mother", "area_sub", "area_crawler", "corotation")
-                 + DENSITY_FIELDS.get(self.atmosphere, ()))
+        names = tuple(p.name for p in PARAMS if p.when is AIR) + density_fields(self.atmosphere)
         return {name: d if name == "tether_diameter" else in_use(name, getattr(self, name)) for name in names}
 
     # -- derived quantities ------------------------------------------------------------
